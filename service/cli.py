@@ -1,0 +1,48 @@
+"""The ``pantomime`` command: one entry point, subcommands implemented where they belong.
+
+Each subcommand lives in its own module exposing ``configure(parser)`` and ``run(args) -> int``;
+it is imported only when invoked, so ``pantomime recognise`` never loads zenoh or mavsdk.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# name -> (module, one-line help)
+SUBCOMMANDS: dict[str, tuple[str, str]] = {
+    "recognise": ("service.recognise_cmd", "print the behaviour recognised over time in recordings"),
+    "demo": ("service.demo", "run the embedded demo (scripted mime -> recogniser -> ...)"),
+    "sim": ("sim.cli", "run simulated MAVLink quadrotors, or record their behaviours"),
+    "eval": ("service.eval_cmd", "evaluate the recogniser on recorded gestures"),
+    "reproduce": ("service.reproduce_cmd", "reproduce the thesis's chapter-2 tables"),
+    "serve": ("service.main", "run the service: Zenoh in, REST and Zenoh out, drone control"),
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = argparse.ArgumentParser(prog="pantomime", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, (_, summary) in SUBCOMMANDS.items():
+        sub.add_parser(name, help=summary, add_help=False)
+    if not argv or argv[0] not in SUBCOMMANDS:
+        args = parser.parse_args(argv)  # prints help or the error for an unknown command
+        parser.print_help()
+        return 2
+    name = argv[0]
+    module_name, summary = SUBCOMMANDS[name]
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as error:
+        print(f"pantomime {name}: not available ({error})", file=sys.stderr)
+        return 2
+    command = argparse.ArgumentParser(prog=f"pantomime {name}", description=summary)
+    module.configure(command)
+    args = command.parse_args(argv[1:])
+    return int(module.run(args) or 0)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
