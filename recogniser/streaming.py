@@ -1,0 +1,243 @@
+"""The streaming decision maker: joint frames in, one at a time; behaviour decisions out.
+
+Model (seed 3.5 and our additions, see ``docs/method-choices.md``):
+
+1. Frames go into a ring buffer (O(1) per frame, no allocation).
+2. Every ``hop`` seconds the last ``window`` seconds are classified: isolate the gesturing
+   hand (:mod:`recogniser.isolation`), normalise it (:mod:`recogniser.normalise`), project
+   and vote (:class:`recogniser.lean.LeanModel`). The window's observation is a probability
+   vector over the behaviours **plus** ``no_gesture``; it is all ``no_gesture`` when the arms
+   are at rest, tracking is lost, or the path is unlike every behaviour (its nearest library
+   neighbour is more than ``novelty_factor`` typical distances away).
+3. The last ``votes`` observations are combined with Hanning weights (seed figure 3.5): the
+   middle of the recent past counts most, the oldest and newest least, so a single odd
+   window neither starts nor ends a behaviour.
+4. Hysteresis and dwell: a behaviour becomes current when its weighted probability is at
+   least ``enter_threshold`` and it has led for ``dwell`` seconds; it stays current until its
+   probability falls below ``exit_threshold``, then the state is ``no_gesture``.
+
+The stream state lives here, outside the estimators (style rule 2).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .behaviours import NO_GESTURE
+from .isolation import REFERENCE_JOINTS, isolate_body_part
+from .lean import LeanModel
+from .normalise import body_yaw
+from .pipeline import RecogniserConfig, prepare_hand_path
+from .resample import GapError
+
+# Joints the stream keeps; others in incoming frames are ignored.
+_SHOULDERS = ("shoulder_left", "shoulder_right")
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What the stream concludes after one window.
+
+    Attributes
+    ----------
+    time : float
+        Time of the newest frame in the window (seconds, the frames' clock).
+    behaviour : str
+        The current behaviour after this window, or ``"no_gesture"``.
+    candidate : str
+        The leader of the weighted vote at this window (may not yet be current).
+    probabilities : dict
+        Weighted vote per behaviour and ``no_gesture`` (sums to 1).
+    window_start, window_end : float
+        The classified span.
+    changed : bool
+        True when ``behaviour`` differs from the previous decision's.
+    joint : str or None
+        The isolated body part, if any.
+    reason : str
+        Why the window itself was no gesture (``""`` if it was classified).
+    """
+
+    time: float
+    behaviour: str
+    candidate: str
+    probabilities: dict[str, float]
+    window_start: float
+    window_end: float
+    changed: bool
+    joint: str | None = None
+    reason: str = ""
+
+    @property
+    def confidence(self) -> float:
+        return self.probabilities[self.behaviour]
+
+
+@dataclass
+class StreamStats:
+    frames: int = 0
+    rejected_frames: int = 0  # out of order, duplicated, malformed
+    windows: int = 0
+    decisions_changed: int = 0
+    reasons: dict[str, int] = field(default_factory=dict)
+
+
+class DecisionMaker:
+    """Sliding-window, Hanning-voted, hysteretic behaviour decisions for one person.
+
+    Parameters
+    ----------
+    model : LeanModel
+        Fitted on a behaviour library.
+    config : RecogniserConfig
+    joint_names : sequence of str
+        The joints of every frame passed to :meth:`push`, in order.
+    max_rate : float
+        Highest frame rate expected (Hz); sizes the ring buffer.
+    """
+
+    def __init__(
+        self,
+        model: LeanModel,
+        config: RecogniserConfig,
+        joint_names: Sequence[str],
+        max_rate: float = 120.0,
+    ):
+        self.model = model
+        self.config = config
+        self.labels: tuple[str, ...] = (*model.classes, NO_GESTURE)
+        wanted = (*config.candidates, *REFERENCE_JOINTS, *_SHOULDERS)
+        self.joint_names = tuple(n for n in dict.fromkeys(wanted) if n in joint_names)
+        self._take = np.array([list(joint_names).index(n) for n in self.joint_names], dtype=int)
+        self._capacity = int(np.ceil(config.window * max_rate)) + 2
+        # Doubled buffers: each frame is written twice, so the newest frames are always one
+        # contiguous slice (no copy, no np.roll per window).
+        self._times = np.full(2 * self._capacity, np.nan)
+        self._positions = np.full((2 * self._capacity, len(self.joint_names), 3), np.nan)
+        self._head = 0  # slot of the next frame
+        self._count = 0
+        self._last_time = -np.inf
+        self._next_window = -np.inf
+        self._history: deque[np.ndarray] = deque(maxlen=config.votes)
+        self._weights = np.hanning(config.votes + 2)[1:-1]
+        self._current = NO_GESTURE
+        self._pending: str | None = None
+        self._pending_since = 0.0
+        self._no_gesture = np.zeros(len(self.labels))
+        self._no_gesture[-1] = 1.0
+        self.stats = StreamStats()
+
+    @property
+    def behaviour(self) -> str:
+        return self._current
+
+    def push(self, time: float, positions: np.ndarray) -> Decision | None:
+        """Add one frame ``(J, 3)`` (NaN = joint not tracked); return a Decision on window hops.
+
+        Frames not newer than the last one (late, duplicated) are counted and dropped.
+        """
+        if not time > self._last_time:  # also catches NaN times
+            self.stats.rejected_frames += 1
+            return None
+        frame = np.asarray(positions, dtype=float)[self._take]
+        frame[~np.isfinite(frame).all(axis=1)] = np.nan
+        slot = self._head
+        self._times[slot] = self._times[slot + self._capacity] = time
+        self._positions[slot] = self._positions[slot + self._capacity] = frame
+        self._head = (slot + 1) % self._capacity
+        self._count = min(self._count + 1, self._capacity)
+        self._last_time = time
+        self.stats.frames += 1
+        if time < self._next_window:
+            return None
+        self._next_window = time + self.config.hop - 1e-9
+        return self._decide(time)
+
+    def _recent(self) -> tuple[np.ndarray, np.ndarray]:
+        end = self._head + self._capacity
+        return self._times[end - self._count : end], self._positions[end - self._count : end]
+
+    def _observe(self, now: float) -> tuple[np.ndarray, str | None, str]:
+        """The window's probability vector over ``labels``, its joint, and a no-gesture reason."""
+        config = self.config
+        times, positions = self._recent()
+        first = np.searchsorted(times, now - config.window)
+        times, positions = times[first:], positions[first:]
+        if now - times[0] < config.min_coverage * config.window:
+            return self._no_gesture, None, "warming up"
+        part = isolate_body_part(
+            positions,
+            self.joint_names,
+            config.candidates,
+            config.raise_height,
+            config.min_raised_fraction,
+        )
+        if part is None:
+            tracked = ~np.isnan(positions[..., 0]).any(axis=1)
+            reason = "tracking lost" if tracked.mean() < config.min_coverage else "arms at rest"
+            return self._no_gesture, None, reason
+        yaw = 0.0
+        if "shoulder_left" in self.joint_names and "shoulder_right" in self.joint_names:
+            left = self.joint_names.index("shoulder_left")
+            right = self.joint_names.index("shoulder_right")
+            yaw = body_yaw(positions[:, left], positions[:, right])
+        try:
+            path = prepare_hand_path(times, part.path, yaw, config, now - config.window, now)
+        except GapError:
+            return self._no_gesture, part.joint, "tracking lost"
+        posterior, distance = self.model.posteriors(path[None])
+        if distance[0] > config.novelty_factor * self.model.typical_distance:
+            return self._no_gesture, part.joint, "unlike any behaviour"
+        return np.append(posterior[0], 0.0), part.joint, ""
+
+    def _decide(self, now: float) -> Decision:
+        config = self.config
+        observation, joint, reason = self._observe(now)
+        self.stats.windows += 1
+        if reason:
+            self.stats.reasons[reason] = self.stats.reasons.get(reason, 0) + 1
+        self._history.append(observation)
+        weights = self._weights[-len(self._history) :]
+        weighted = weights @ np.asarray(self._history) / weights.sum()
+        leader = self.labels[int(np.argmax(weighted))]
+        previous = self._current
+        index = {label: i for i, label in enumerate(self.labels)}
+        if self._current != NO_GESTURE and weighted[index[self._current]] < config.exit_threshold:
+            self._current = NO_GESTURE
+        if leader != self._current and weighted[index[leader]] >= config.enter_threshold:
+            if self._pending != leader:
+                self._pending, self._pending_since = leader, now
+            if now - self._pending_since >= config.dwell - 1e-9:
+                self._current, self._pending = leader, None
+        else:
+            self._pending = None
+        changed = self._current != previous
+        self.stats.decisions_changed += int(changed)
+        return Decision(
+            time=now,
+            behaviour=self._current,
+            candidate=leader,
+            probabilities={label: float(p) for label, p in zip(self.labels, weighted, strict=True)},
+            window_start=now - config.window,
+            window_end=now,
+            changed=changed,
+            joint=joint,
+            reason=reason,
+        )
+
+
+def run_stream(
+    track, model: LeanModel, config: RecogniserConfig
+) -> tuple[list[Decision], DecisionMaker]:
+    """Feed a recorded track frame by frame through a fresh :class:`DecisionMaker`."""
+    stream = DecisionMaker(model, config, track.joint_names)
+    decisions = []
+    for time, frame in zip(track.times, track.positions, strict=True):
+        decision = stream.push(float(time), frame)
+        if decision is not None:
+            decisions.append(decision)
+    return decisions, stream
