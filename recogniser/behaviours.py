@@ -72,9 +72,7 @@ def _wander(n: int, std: float, rng: np.random.Generator, smooth: int = 15) -> n
         return np.zeros((n, 3))
     steps = rng.normal(size=(n + smooth, 3))
     kernel = np.hanning(smooth + 2)[1:-1]
-    walk = np.stack(
-        [np.convolve(steps[:, k], kernel, mode="valid")[:n] for k in range(3)], axis=1
-    )
+    walk = np.stack([np.convolve(steps[:, k], kernel, mode="valid")[:n] for k in range(3)], axis=1)
     walk -= walk.mean(axis=0)
     scale = walk.std(axis=0).max()
     return walk * (std / scale) if scale > 0 else walk
@@ -94,14 +92,14 @@ def _take_off(t, d, rng, r):
 
 def _land(t, d, rng, r):
     height = _uniform(rng, r.height)
-    start = _horizontal(rng, _uniform(rng, r.start_radius)) + [0.0, height, 0.0]
+    start = [*_horizontal(rng, _uniform(rng, r.start_radius)), 0.0, height, 0.0]
     sink = _progress(t, d, rng, r) * height
     path = start - sink[:, None] * np.array([0.0, 1.0, 0.0])
     return path + _wander(len(t), _uniform(rng, r.lateral_drift), rng) * [1, 0, 1]
 
 
 def _hover(t, d, rng, r):
-    centre = _horizontal(rng, _uniform(rng, r.start_radius)) + [0.0, _uniform(rng, r.height), 0]
+    centre = [*_horizontal(rng, _uniform(rng, r.start_radius)), 0.0, _uniform(rng, r.height), 0]
     return centre + _wander(len(t), _uniform(rng, r.hover_drift), rng)
 
 
@@ -109,13 +107,17 @@ def _summon(t, d, rng, r):
     direction = _horizontal(rng, 1.0)
     height = _uniform(rng, r.height)
     start = direction * _uniform(rng, r.summon_distance) + [0.0, height, 0.0]
-    stop = direction * _uniform(rng, r.summon_stop) + [0.0, height + _uniform(rng, r.summon_climb), 0]
+    stop = direction * _uniform(rng, r.summon_stop) + [
+        0.0,
+        height + _uniform(rng, r.summon_climb),
+        0,
+    ]
     s = _progress(t, d, rng, r)[:, None]
     return start + s * (stop - start) + _wander(len(t), 0.3 * _uniform(rng, r.lateral_drift), rng)
 
 
 def _circle(t, d, rng, r):
-    centre = _horizontal(rng, _uniform(rng, r.start_radius)) + [0.0, _uniform(rng, r.height), 0]
+    centre = [*_horizontal(rng, _uniform(rng, r.start_radius)), 0.0, _uniform(rng, r.height), 0]
     radius = _uniform(rng, r.circle_radius)
     sense = rng.choice([-1.0, 1.0])
     phase = rng.uniform(0, 2 * np.pi) + sense * 2 * np.pi * _uniform(rng, r.circle_turns) * (t / d)

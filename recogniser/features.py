@@ -207,7 +207,9 @@ class CanonicalVariates(TransformerMixin, BaseEstimator):
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
         if y is None:
-            raise ValueError(f"{type(self).__name__} requires y to be passed, but the target y is None")
+            raise ValueError(
+                f"{type(self).__name__} requires y to be passed, but the target y is None"
+            )
         X = _validated(self, X, reset=True)
         y = np.asarray(y)
         if y.shape[0] != X.shape[0]:

@@ -77,7 +77,7 @@ class LeanModel:
         return np.einsum("ml,nld->nmd", self.components, paths).reshape(paths.shape[0], -1)
 
     def posteriors(self, paths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Class posteriors ``(n, C)`` and nearest-neighbour distances ``(n,)`` for paths ``(n, l, d)``."""
+        """Posteriors ``(n, C)`` and nearest-neighbour distances ``(n,)`` of paths ``(n, l, d)``."""
         features = self.loadings(paths)
         # Squared distances by expansion: |a|^2 - 2 a.b + |b|^2, clipped at 0 for rounding.
         train = self.training_features

@@ -12,7 +12,10 @@ import sys
 
 # name -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
-    "recognise": ("service.recognise_cmd", "print the behaviour recognised over time in recordings"),
+    "recognise": (
+        "service.recognise_cmd",
+        "print the behaviour recognised over time in recordings",
+    ),
     "demo": ("service.demo", "run the embedded demo (scripted mime -> recogniser -> ...)"),
     "sim": ("sim.cli", "run simulated MAVLink quadrotors, or record their behaviours"),
     "eval": ("service.eval_cmd", "evaluate the recogniser on recorded gestures"),

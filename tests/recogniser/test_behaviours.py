@@ -16,7 +16,10 @@ def test_same_seed_same_library_other_seed_other_library():
     b = synthetic_behaviours(3, random_state=11)
     c = synthetic_behaviours(3, random_state=12)
     assert all(x.equals(y) for x, y in zip(a, b, strict=True))
-    assert not all(x.n_frames == y.n_frames and np.allclose(x.positions, y.positions) for x, y in zip(a, c, strict=True))
+    assert not all(
+        x.n_frames == y.n_frames and np.allclose(x.positions, y.positions)
+        for x, y in zip(a, c, strict=True)
+    )
 
 
 def test_library_has_every_behaviour_with_varied_members():
@@ -32,13 +35,15 @@ def test_library_has_every_behaviour_with_varied_members():
 def _bob_flights(n, rng):
     """A new behaviour nobody coded: bobbing up and down about twice."""
     flights = []
-    for i in range(n):
+    for _i in range(n):
         duration = rng.uniform(3, 8)
         t = np.arange(0, duration, 0.05)
         amplitude = rng.uniform(0.5, 2.0)
         cycles = rng.uniform(1.5, 2.5)
         y = 3 + amplitude * np.sin(2 * np.pi * cycles * t / duration + rng.uniform(0, 2 * np.pi))
-        path = np.column_stack([np.full_like(t, rng.uniform(-3, 3)), y, np.full_like(t, rng.uniform(-3, 3))])
+        path = np.column_stack(
+            [np.full_like(t, rng.uniform(-3, 3)), y, np.full_like(t, rng.uniform(-3, 3))]
+        )
         path += rng.normal(0, 0.02, path.shape)
         flights.append(JointTrack(t, path[:, None], (VEHICLE,), label="bob", source="test"))
     return flights

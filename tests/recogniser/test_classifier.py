@@ -12,7 +12,9 @@ from recogniser.pipeline import prepare_flights
 def _wide_class_data(rng, n):
     """Class 0 spread wide at the origin; four tight classes around it."""
     centres = [(5.0, 0.0), (-5.0, 0.0), (0.0, 5.0), (0.0, -5.0)]
-    X = np.vstack([rng.normal((0.0, 0.0), 3.0, (n, 2))] + [rng.normal(c, 0.3, (n, 2)) for c in centres])
+    X = np.vstack(
+        [rng.normal((0.0, 0.0), 3.0, (n, 2))] + [rng.normal(c, 0.3, (n, 2)) for c in centres]
+    )
     return X, np.repeat(np.arange(5), n)
 
 
@@ -22,7 +24,10 @@ def test_compensation_raises_balanced_accuracy_when_one_class_is_spread_wider():
         rng = np.random.default_rng(seed)
         X, y = _wide_class_data(rng, 30)
         X_test, y_test = _wide_class_data(rng, 1000)
-        for compensate, scores, wide in ((False, plain, wide_plain), (True, compensated, wide_compensated)):
+        for compensate, scores, wide in (
+            (False, plain, wide_plain),
+            (True, compensated, wide_compensated),
+        ):
             predicted = BiasCompensatedKNN(9, compensate=compensate).fit(X, y).predict(X_test)
             scores.append(balanced_accuracy_score(y_test, predicted))
             wide.append(recall_score(y_test, predicted, average=None)[0])
@@ -57,7 +62,9 @@ def test_lean_model_agrees_with_the_estimator(fitted, library):
     pipeline, config = fitted
     lean = LeanModel.from_pipeline(pipeline)
     rng = np.random.default_rng(7)
-    X = prepare_flights(library[::7], config) + rng.normal(0, 0.05, (len(library[::7]), 3, config.length))
+    X = prepare_flights(library[::7], config) + rng.normal(
+        0, 0.05, (len(library[::7]), 3, config.length)
+    )
     expected = pipeline.predict_proba(X)
     got, distance = lean.posteriors(np.transpose(X, (0, 2, 1)))
     np.testing.assert_allclose(got, expected, atol=1e-12)

@@ -12,7 +12,7 @@ def _still_person(n=45, raised_right=False, rng=None):
     positions = np.array(track.positions)
     if raised_right:
         torso = positions[:, JOINTS.index("torso")]
-        positions[:, JOINTS.index("hand_right")] = torso + [-0.15, 0.25, 0.3]
+        positions[:, JOINTS.index("hand_right")] = [*torso, -0.15, 0.25, 0.3]
     return positions
 
 
@@ -68,7 +68,12 @@ def test_scale_floor_keeps_a_still_path_small():
 def test_body_yaw_is_undone():
     left, right = np.array([[0.18, 0.3, 0.0]]), np.array([[-0.18, 0.3, 0.0]])
     yaw = 0.7
-    turned_left, turned_right = rotate_about_vertical(left, -yaw), rotate_about_vertical(right, -yaw)
+    turned_left, turned_right = (
+        rotate_about_vertical(left, -yaw),
+        rotate_about_vertical(right, -yaw),
+    )
     assert np.isclose(body_yaw(turned_left, turned_right), yaw)
-    restored = rotate_about_vertical(turned_left - turned_right, body_yaw(turned_left, turned_right))
+    restored = rotate_about_vertical(
+        turned_left - turned_right, body_yaw(turned_left, turned_right)
+    )
     np.testing.assert_allclose(restored[0], [0.36, 0.0, 0.0], atol=1e-12)

@@ -16,7 +16,7 @@ def test_short_gaps_are_bridged_and_long_gaps_refused():
     points = np.column_stack([times, times, times])
     points[4:6] = np.nan  # 0.3 s without tracking
     np.testing.assert_allclose(resample(times, points, 11, max_gap=0.35)[:, 0], times)
-    with pytest.raises(GapError, match="gap of 0.300 s"):
+    with pytest.raises(GapError, match=r"gap of 0\.300 s"):
         resample(times, points, 11, max_gap=0.2)
 
 

@@ -1,0 +1,38 @@
+"""Where the behaviour library comes from: the seeded synthetic set, or a recording folder.
+
+A library is data: any folder of labelled flight recordings (``pantomime sim record``
+writes one) replaces or extends the synthetic set without code.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from recogniser.behaviours import synthetic_behaviours
+from recogniser.lean import LeanModel
+from recogniser.pipeline import RecogniserConfig, fit_library
+from recogniser.track import JointTrack
+
+SYNTHETIC = "synthetic"
+
+
+def load_library(
+    spec: str = SYNTHETIC, per_behaviour: int = 100, seed: int = 0
+) -> list[JointTrack]:
+    """``"synthetic"`` (seeded) or the path of a recording folder of labelled flights."""
+    if spec == SYNTHETIC:
+        return synthetic_behaviours(per_behaviour, random_state=seed)
+    from tracker.recording import load_recordings
+
+    folder = Path(spec)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"behaviour library {spec!r} is neither 'synthetic' nor a folder")
+    return load_recordings(folder)
+
+
+def train(
+    spec: str = SYNTHETIC, config: RecogniserConfig | None = None, seed: int = 0
+) -> tuple[LeanModel, RecogniserConfig]:
+    """Fit the recogniser on a library and return the stream's lean model with its config."""
+    pipeline, config = fit_library(load_library(spec, seed=seed), config)
+    return LeanModel.from_pipeline(pipeline), config
