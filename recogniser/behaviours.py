@@ -83,6 +83,10 @@ def _horizontal(rng: np.random.Generator, radius: float) -> np.ndarray:
     return radius * np.array([np.cos(angle), 0.0, np.sin(angle)])
 
 
+def _up(height: float) -> np.ndarray:
+    return np.array([0.0, height, 0.0])
+
+
 def _take_off(t, d, rng, r):
     start = _horizontal(rng, _uniform(rng, r.start_radius))
     climb = _progress(t, d, rng, r) * _uniform(rng, r.height)
@@ -92,32 +96,28 @@ def _take_off(t, d, rng, r):
 
 def _land(t, d, rng, r):
     height = _uniform(rng, r.height)
-    start = [*_horizontal(rng, _uniform(rng, r.start_radius)), 0.0, height, 0.0]
+    start = _horizontal(rng, _uniform(rng, r.start_radius)) + _up(height)
     sink = _progress(t, d, rng, r) * height
     path = start - sink[:, None] * np.array([0.0, 1.0, 0.0])
     return path + _wander(len(t), _uniform(rng, r.lateral_drift), rng) * [1, 0, 1]
 
 
 def _hover(t, d, rng, r):
-    centre = [*_horizontal(rng, _uniform(rng, r.start_radius)), 0.0, _uniform(rng, r.height), 0]
+    centre = _horizontal(rng, _uniform(rng, r.start_radius)) + _up(_uniform(rng, r.height))
     return centre + _wander(len(t), _uniform(rng, r.hover_drift), rng)
 
 
 def _summon(t, d, rng, r):
     direction = _horizontal(rng, 1.0)
     height = _uniform(rng, r.height)
-    start = direction * _uniform(rng, r.summon_distance) + [0.0, height, 0.0]
-    stop = direction * _uniform(rng, r.summon_stop) + [
-        0.0,
-        height + _uniform(rng, r.summon_climb),
-        0,
-    ]
+    start = direction * _uniform(rng, r.summon_distance) + _up(height)
+    stop = direction * _uniform(rng, r.summon_stop) + _up(height + _uniform(rng, r.summon_climb))
     s = _progress(t, d, rng, r)[:, None]
     return start + s * (stop - start) + _wander(len(t), 0.3 * _uniform(rng, r.lateral_drift), rng)
 
 
 def _circle(t, d, rng, r):
-    centre = [*_horizontal(rng, _uniform(rng, r.start_radius)), 0.0, _uniform(rng, r.height), 0]
+    centre = _horizontal(rng, _uniform(rng, r.start_radius)) + _up(_uniform(rng, r.height))
     radius = _uniform(rng, r.circle_radius)
     sense = rng.choice([-1.0, 1.0])
     phase = rng.uniform(0, 2 * np.pi) + sense * 2 * np.pi * _uniform(rng, r.circle_turns) * (t / d)

@@ -12,7 +12,7 @@ def _still_person(n=45, raised_right=False, rng=None):
     positions = np.array(track.positions)
     if raised_right:
         torso = positions[:, JOINTS.index("torso")]
-        positions[:, JOINTS.index("hand_right")] = [*torso, -0.15, 0.25, 0.3]
+        positions[:, JOINTS.index("hand_right")] = torso + np.array([-0.15, 0.25, 0.3])
     return positions
 
 
