@@ -1,0 +1,117 @@
+"""Per-user recognition: one :class:`~recogniser.streaming.DecisionMaker` per tracked user.
+
+The hub is what the Zenoh subscriber feeds. It never raises on bad input: malformed payloads
+are counted as dropped (with the last reason kept for the health endpoint), late and
+duplicated frames as rejected by the user's stream. It is thread-safe because Zenoh calls
+back on its own threads.
+"""
+
+from __future__ import annotations
+
+import threading
+import time as wallclock
+from collections import deque
+from dataclasses import dataclass, field
+
+from recogniser.joints import JOINTS
+from recogniser.lean import LeanModel
+from recogniser.pipeline import RecogniserConfig
+from recogniser.streaming import Decision, DecisionMaker
+
+from .keys import check_user
+from .payload import PayloadError, decode_frame
+
+
+@dataclass
+class UserState:
+    stream: DecisionMaker
+    last_decision: Decision | None = None
+    last_frame_wall: float = 0.0  # wall-clock time the last frame arrived (for stall detection)
+    history: deque = field(default_factory=lambda: deque(maxlen=200))
+
+
+@dataclass
+class HubMetrics:
+    frames_in: int = 0
+    frames_dropped: int = 0  # malformed payloads
+    decisions: int = 0
+    last_error: str = ""
+
+
+class StreamHub:
+    """Route joint frames to per-user decision makers and keep their current decisions."""
+
+    def __init__(self, model: LeanModel, config: RecogniserConfig, max_users: int = 64):
+        self.model = model
+        self.config = config
+        self.max_users = max_users
+        self.metrics = HubMetrics()
+        self._users: dict[str, UserState] = {}
+        self._lock = threading.Lock()
+
+    def ingest(self, user: str, payload: bytes | str) -> Decision | None:
+        """Decode and stream one frame; return the decision if a window was classified."""
+        with self._lock:
+            self.metrics.frames_in += 1
+            try:
+                check_user(user)
+                frame = decode_frame(payload)
+            except (PayloadError, ValueError) as error:
+                self.metrics.frames_dropped += 1
+                self.metrics.last_error = f"{user}: {error}"
+                return None
+            state = self._users.get(user)
+            if state is None:
+                if len(self._users) >= self.max_users:
+                    self.metrics.frames_dropped += 1
+                    self.metrics.last_error = f"{user}: more than {self.max_users} users"
+                    return None
+                state = UserState(DecisionMaker(self.model, self.config, JOINTS))
+                self._users[user] = state
+            state.last_frame_wall = wallclock.monotonic()
+            decision = state.stream.push(frame.time, frame.positions)
+            if decision is not None:
+                state.last_decision = decision
+                state.history.append(decision)
+                self.metrics.decisions += 1
+            return decision
+
+    def users(self) -> list[str]:
+        with self._lock:
+            return sorted(self._users)
+
+    def current(self, user: str) -> Decision | None:
+        with self._lock:
+            state = self._users.get(user)
+            return state.last_decision if state else None
+
+    def history(self, user: str) -> list[Decision]:
+        with self._lock:
+            state = self._users.get(user)
+            return list(state.history) if state else []
+
+    def seconds_since_frame(self, user: str) -> float:
+        """Wall seconds since the user's last frame (inf if never seen): stalled streams."""
+        with self._lock:
+            state = self._users.get(user)
+            return wallclock.monotonic() - state.last_frame_wall if state else float("inf")
+
+    def rejected_frames(self) -> int:
+        with self._lock:
+            return sum(s.stream.stats.rejected_frames for s in self._users.values())
+
+
+def decision_to_dict(user: str, decision: Decision) -> dict:
+    """The JSON shape of a decision on Zenoh and REST."""
+    return {
+        "user": user,
+        "behaviour": decision.behaviour,
+        "confidence": decision.confidence,
+        "candidate": decision.candidate,
+        "probabilities": decision.probabilities,
+        "window": {"start": decision.window_start, "end": decision.window_end},
+        "time": decision.time,
+        "changed": decision.changed,
+        "joint": decision.joint,
+        "reason": decision.reason,
+    }

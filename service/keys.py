@@ -1,0 +1,52 @@
+"""Every Zenoh key expression pantomime uses, in one place (style rule 4).
+
+==================================  =========================================================
+``pantomime/<user>/joints``         a tracker publishes joint frames (:mod:`service.payload`)
+``pantomime/<user>/behaviour``      the service publishes every behaviour decision
+``pantomime/<user>/behaviour`` get  a queryable answers with the user's current decision
+``pantomime/*/behaviour`` get       ... or every tracked user's
+``pantomime/control/stop``          any put here stops the drone (hover, gesture control off)
+==================================  =========================================================
+
+``<user>`` is a single key chunk: letters, digits, ``_`` and ``-`` only, so that it can
+never contain ``/``, ``*`` or ``$`` and widen a subscription.
+"""
+
+from __future__ import annotations
+
+import re
+
+PREFIX = "pantomime"
+_USER = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
+
+ALL_JOINTS = f"{PREFIX}/*/joints"
+ALL_BEHAVIOURS = f"{PREFIX}/*/behaviour"
+STOP = f"{PREFIX}/control/stop"
+
+
+def check_user(user: str) -> str:
+    """Return ``user`` if it is a valid user id, else raise ValueError."""
+    if not _USER.match(user) or user == "control":
+        raise ValueError(
+            f"user id {user!r} must be 1-64 letters, digits, '_' or '-' (and not 'control')"
+        )
+    return user
+
+
+def joints(user: str) -> str:
+    return f"{PREFIX}/{check_user(user)}/joints"
+
+
+def behaviour(user: str) -> str:
+    return f"{PREFIX}/{check_user(user)}/behaviour"
+
+
+def user_of(key: str) -> str | None:
+    """The user chunk of ``pantomime/<user>/...``, or None if the key is not ours."""
+    parts = str(key).split("/")
+    if len(parts) != 3 or parts[0] != PREFIX:
+        return None
+    try:
+        return check_user(parts[1])
+    except ValueError:
+        return None

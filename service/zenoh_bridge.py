@@ -1,0 +1,91 @@
+"""Zenoh in and out: joint frames to the hub, decisions published, current behaviour queried.
+
+Following zenoh-python's examples: the session and its declarations live in a ``with``
+block (a process exiting with a callback subscriber still declared hangs), and the config
+is set by path. Tests and single-machine runs use explicit loopback endpoints with
+multicast scouting off.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from contextlib import ExitStack
+
+import zenoh
+
+from . import keys
+from .hub import StreamHub, decision_to_dict
+
+
+def make_config(
+    mode: str = "peer", listen: list[str] | None = None, connect: list[str] | None = None
+) -> zenoh.Config:
+    """A Zenoh config with explicit endpoints and multicast scouting off."""
+    config = zenoh.Config()
+    config.insert_json5("mode", json.dumps(mode))
+    config.insert_json5("scouting/multicast/enabled", "false")
+    if listen:
+        config.insert_json5("listen/endpoints", json.dumps(listen))
+    if connect:
+        config.insert_json5("connect/endpoints", json.dumps(connect))
+    return config
+
+
+class ZenohBridge:
+    """Declares the subscriber, publisher side and queryable for a :class:`StreamHub`.
+
+    ``on_stop`` is called for any put on :data:`service.keys.STOP`.
+    """
+
+    def __init__(
+        self,
+        hub: StreamHub,
+        config: zenoh.Config,
+        on_decision: Callable[[str, dict], None] | None = None,
+        on_stop: Callable[[str], None] | None = None,
+    ):
+        self.hub = hub
+        self.config = config
+        self.on_decision = on_decision
+        self.on_stop = on_stop
+        self._stack = ExitStack()
+        self.session: zenoh.Session | None = None
+
+    def __enter__(self) -> ZenohBridge:
+        self.session = self._stack.enter_context(zenoh.open(self.config))
+        self._stack.enter_context(self.session.declare_subscriber(keys.ALL_JOINTS, self._on_joints))
+        self._stack.enter_context(self.session.declare_subscriber(keys.STOP, self._on_stop))
+        self._stack.enter_context(
+            self.session.declare_queryable(keys.ALL_BEHAVIOURS, self._on_query)
+        )
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stack.close()
+        self.session = None
+
+    def _on_joints(self, sample: zenoh.Sample) -> None:
+        user = keys.user_of(str(sample.key_expr))
+        if user is None:
+            self.hub.metrics.frames_dropped += 1
+            return
+        decision = self.hub.ingest(user, sample.payload.to_bytes())
+        if decision is None or self.session is None:
+            return
+        message = decision_to_dict(user, decision)
+        self.session.put(keys.behaviour(user), json.dumps(message))
+        if self.on_decision is not None:
+            self.on_decision(user, message)
+
+    def _on_stop(self, sample: zenoh.Sample) -> None:
+        if self.on_stop is not None:
+            self.on_stop(f"zenoh {sample.key_expr}")
+
+    def _on_query(self, query: zenoh.Query) -> None:
+        wanted = keys.user_of(str(query.key_expr))
+        users = self.hub.users() if wanted is None else [wanted]
+        for user in users:
+            decision = self.hub.current(user)
+            if decision is not None:
+                query.reply(keys.behaviour(user), json.dumps(decision_to_dict(user, decision)))

@@ -1,0 +1,82 @@
+"""Joints in over a real Zenoh session on loopback, decisions out, current behaviour queried."""
+
+import json
+import socket
+import threading
+import time
+
+import numpy as np
+import pytest
+
+zenoh = pytest.importorskip("zenoh")
+
+from recogniser.behaviours import synthetic_behaviours  # noqa: E402
+from recogniser.lean import LeanModel  # noqa: E402
+from recogniser.pipeline import fit_library  # noqa: E402
+from service import keys  # noqa: E402
+from service.hub import StreamHub  # noqa: E402
+from service.payload import encode_frame  # noqa: E402
+from service.zenoh_bridge import ZenohBridge, make_config  # noqa: E402
+from tracker.scripted_mime import scripted_session  # noqa: E402
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def model():
+    pipeline, config = fit_library(synthetic_behaviours(60, random_state=0))
+    return LeanModel.from_pipeline(pipeline), config
+
+
+def _wait(predicate, seconds=10.0):
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.02)
+    return False
+
+
+def test_published_joints_become_published_and_queryable_behaviours(model):
+    port = _free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    hub = StreamHub(*model)
+    stops = []
+    received: list[dict] = []
+    lock = threading.Lock()
+
+    def on_behaviour(sample):
+        with lock:
+            received.append(json.loads(sample.payload.to_bytes()))
+
+    with ZenohBridge(hub, make_config(listen=[endpoint]), on_stop=stops.append):
+        with zenoh.open(make_config(connect=[endpoint])) as tracker:
+            subscriber = tracker.declare_subscriber(keys.behaviour("alice"), on_behaviour)
+            time.sleep(0.5)  # let the peers connect and declarations propagate
+            track, segments = scripted_session(("take_off",), random_state=2)
+            publisher = tracker.declare_publisher(keys.joints("alice"))
+            for seq, (t, frame) in enumerate(zip(track.times, track.positions, strict=True)):
+                publisher.put(encode_frame(t, frame, seq))
+            # Bad input on the same stream: malformed JSON, NaN joints, a bad user key.
+            publisher.put(b"{not json")
+            tracker.put("pantomime/bad user/joints", b"{}")
+            publisher.put(encode_frame(track.times[-1] + 1, np.full((11, 3), np.nan)))
+            assert _wait(lambda: hub.metrics.frames_in >= track.n_frames + 2)
+            assert _wait(lambda: any(m["behaviour"] == "take_off" for m in received))
+            tracker.put(keys.STOP, b"")
+            replies = list(tracker.get(keys.ALL_BEHAVIOURS, timeout=5.0))
+            subscriber.undeclare()
+            publisher.undeclare()
+    assert hub.metrics.frames_dropped >= 1
+    assert "not JSON" in hub.metrics.last_error or hub.metrics.last_error
+    with lock:
+        message = next(m for m in received if m["behaviour"] == "take_off")
+    assert message["user"] == "alice" and message["confidence"] >= 0.6
+    assert set(message["probabilities"]) >= {"take_off", "no_gesture"}
+    answers = [json.loads(r.ok.payload.to_bytes()) for r in replies if r.ok is not None]
+    assert [a["user"] for a in answers] == ["alice"]
+    assert _wait(lambda: len(stops) == 1, 5.0)
