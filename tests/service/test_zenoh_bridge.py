@@ -57,7 +57,7 @@ def test_published_joints_become_published_and_queryable_behaviours(model):
         with zenoh.open(make_config(connect=[endpoint])) as tracker:
             subscriber = tracker.declare_subscriber(keys.behaviour("alice"), on_behaviour)
             time.sleep(0.5)  # let the peers connect and declarations propagate
-            track, segments = scripted_session(("take_off",), random_state=2)
+            track, _ = scripted_session(("take_off",), random_state=2)
             publisher = tracker.declare_publisher(keys.joints("alice"))
             for seq, (t, frame) in enumerate(zip(track.times, track.positions, strict=True)):
                 publisher.put(encode_frame(t, frame, seq))
