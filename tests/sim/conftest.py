@@ -1,15 +1,13 @@
-"""Fixtures for the simulator tests (async helpers live in ``sim_helpers``)."""
+"""Fixtures for the simulator tests (the MAVSDK helpers are in :mod:`sim.testing`)."""
 
 from __future__ import annotations
 
-import socket
-
 import pytest
+
+from sim.testing import free_udp_port
 
 
 @pytest.fixture
 def port() -> int:
-    """A UDP port nobody is bound to right now (MAVSDK binds it just after)."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    """A UDP port for this test's vehicle (MAVSDK binds it with ``udpin``)."""
+    return free_udp_port()

@@ -1,4 +1,19 @@
-"""Helpers for the simulator tests: free UDP ports and a real MAVSDK ground station."""
+"""Test helpers for flying the simulator with the real ``mavsdk`` package.
+
+Used by ``tests/sim`` and meant for other packages' tests too (the service's)::
+
+    from sim import SimSettings, running
+    from sim.testing import free_udp_port, ground_station, wait_for
+
+    with running(SimSettings(base_port=free_udp_port(), speed=4, estimator_ready_s=0.5)) as s:
+        async def fly():
+            async with ground_station(s.connection_urls[0]) as gs:
+                await wait_for(gs.telemetry.subscribe_health_all_ok(), bool)
+                await gs.action.arm()
+        asyncio.run(fly())
+
+``mavsdk`` is imported here only, so the rest of :mod:`sim` runs without it.
+"""
 
 from __future__ import annotations
 
