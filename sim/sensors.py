@@ -28,7 +28,7 @@ class NoiseParams:
     """Standard deviations of the estimate's errors (metres, m/s) and the drift's time scale."""
 
     drift_std_xy: float = 0.25
-    drift_std_z: float = 0.12
+    drift_std_z: float = 0.08
     drift_time: float = 8.0
     position_std: float = 0.02
     velocity_std: float = 0.04
