@@ -19,6 +19,7 @@ Run: ``python -m bench.eval_bench [--quick]`` (prints a markdown table).
 from __future__ import annotations
 
 import argparse
+import functools
 import time
 import warnings
 from pathlib import Path
@@ -224,7 +225,7 @@ def quadrotor(quick: bool) -> list[dict]:
     rows = []
     for compensate in (True, False):
         cfg = RecogniserConfig(compensate=compensate)
-        result = evaluate(lambda cfg=cfg: make_classifier(cfg), X, y, splits)
+        result = evaluate(functools.partial(make_classifier, cfg), X, y, splits)
         name = "with" if compensate else "without"
         rows.append(
             _row(

@@ -108,17 +108,17 @@ def kfold_splits(
 
 def loso_splits(subjects: Sequence[Any]) -> list[Split]:
     """Leave one subject out: one split per subject, that subject's cases as the test set."""
-    subjects = np.asarray([None if s is None else str(s) for s in subjects], dtype=object)
-    missing = int(sum(s is None for s in subjects))
+    names_of = np.asarray([None if s is None else str(s) for s in subjects], dtype=object)
+    missing = int(sum(s is None for s in names_of))
     if missing:
         raise EvaluationError(
             f"leave-one-subject-out needs a subject for every recording; {missing} have none"
         )
-    names = sorted(set(subjects))
+    names = sorted(set(names_of))
     if len(names) < 2:
         raise EvaluationError(f"leave-one-subject-out needs at least two subjects, got {names}")
-    index = np.arange(len(subjects))
-    return [(index[subjects != name], index[subjects == name]) for name in names]
+    index = np.arange(len(names_of))
+    return [(index[names_of != name], index[names_of == name]) for name in names]
 
 
 def classification_metrics(
@@ -130,13 +130,11 @@ def classification_metrics(
     never predicted has precision 0; one absent from ``y_true`` has recall 0 and is left out
     of the balanced accuracy (as in scikit-learn).
     """
-    y_true = np.asarray(y_true)
-    y_pred = np.asarray(y_pred)
-    if labels is None:
-        labels = np.unique(np.concatenate([y_true, y_pred]))
-    labels = list(labels)
-    matrix = confusion_matrix(y_true, y_pred, labels=labels)
-    return _metrics_from_confusion(matrix, labels)
+    true = np.asarray(y_true)
+    pred = np.asarray(y_pred)
+    order = list(np.unique(np.concatenate([true, pred])) if labels is None else labels)
+    matrix = confusion_matrix(true, pred, labels=order)
+    return _metrics_from_confusion(matrix, order)
 
 
 def _metrics_from_confusion(matrix: np.ndarray, labels: Sequence[Any]) -> dict[str, Any]:

@@ -30,6 +30,7 @@ CV with the proposed and traditional stackings, one panel per dataset, saved as 
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 import time
 import warnings
@@ -57,14 +58,18 @@ from recogniser.features import CanonicalVariates, StackedPCA, VectorisedPCA
 from recogniser.pipeline import RecogniserConfig, prepare_flights
 from service import reports
 
-MODE_GRID = (1, 2, 3, 4, 6, 8)
+MODE_GRID: tuple[int, ...] = (1, 2, 3, 4, 6, 8)
 """Temporal modes m tried for the proposed stacking (d = m x channels)."""
-COMPONENT_GRID = (2, 3, 4, 5, 6, 8, 12, 16, 24, 32, 48, 64, 86)
+COMPONENT_GRID: tuple[int, ...] = (2, 3, 4, 5, 6, 8, 12, 16, 24, 32, 48, 64, 86)
 """Components tried for the traditional stacking and canonical variates (d)."""
-K_GRID = (1, 3, 5, 7, 9, 11, 13, 15, 17)
+K_GRID: tuple[int, ...] = (1, 3, 5, 7, 9, 11, 13, 15, 17)
 """Neighbours tried for the KNN back end."""
 SEPARABILITY_MODES = (1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20, 24, 32, 48)
-QUICK_GRIDS = {"modes": (1, 2, 3), "components": (3, 5, 8), "k": (1, 5, 9)}
+QUICK_GRIDS: dict[str, tuple[int, ...]] = {
+    "modes": (1, 2, 3),
+    "components": (3, 5, 8),
+    "k": (1, 5, 9),
+}
 """Reduced grids of ``--quick`` (tests, smoke runs)."""
 
 DECOMPOSITIONS = ("CV", "Proposed PCA", "Traditional PCA")
@@ -245,6 +250,8 @@ def dataset(name: str, args: argparse.Namespace, path: str | None):
         y = np.concatenate([y_train, y_test]).astype(str)
         splits = holdout_splits(len(train), len(test))
         return X, y, splits, f"hold-out {len(train)}/{len(test)}, resampled to {args.vowel_length}"
+    if path is None:
+        raise EvaluationError(f"{TITLES[name]} needs --{name} PATH")
     X, y = load_ts(path, args.vowel_length if name == "auslan" else 60)
     splits = kfold_splits(y, FOLDS[name], args.repeats, args.seed)
     return X, y, splits, f"stratified {FOLDS[name]}-fold x {args.repeats}, seed {args.seed}"
@@ -269,7 +276,8 @@ def load_ts(path: str, length: int) -> tuple[np.ndarray, np.ndarray]:
     files = sorted(source.glob("*.ts")) if source.is_dir() else [source]
     if not files or not all(f.is_file() for f in files):
         raise EvaluationError(f"{path}: no .ts file found")
-    cases, labels = [], []
+    cases: list = []
+    labels: list[str] = []
     for file in files:
         X, y = load_from_ts_file(str(file))
         cases.extend(list(X))
@@ -348,7 +356,7 @@ def table_rows(
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # collinear LDA features, tiny CV eigenvalues
             best, _ = select_parameters(make, grid, X[first_train], y[first_train], 3, seed)
-            result = evaluate(lambda best=best, make=make: make(**best), X, y, splits)
+            result = evaluate(functools.partial(make, **best), X, y, splits)
         label = f"{decomposition} {back_end}"
         if back_end == "Ours":
             label = "Proposed PCA + bias-compensated KNN (ours)"
