@@ -593,23 +593,19 @@ class MavlinkLink:
         self._ack(msg, command, result)
 
     def _to_local(self, lat: float, lon: float, alt: float, frame) -> tuple[float, float, float]:
-        """A command's global position (NaN parts: current position) to local NED."""
+        """A command's global position (NaN parts: current position) to local NED.
+
+        The altitude is taken as AMSL whatever ``frame`` says, as PX4 does for DO_ORBIT and
+        DO_REPOSITION: MAVSDK 4 sends ``do_orbit`` with MAV_FRAME_GLOBAL_RELATIVE_ALT but an
+        AMSL altitude, and PX4 flies it at that AMSL altitude.
+        """
         v = self.vehicle
         est = v.estimate
-        if frame in (
-            mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-            mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-        ) and math.isfinite(alt):
-            alt = alt + v.config.home[2] - v.autopilot.home[2]
         if math.isfinite(lat) and math.isfinite(lon):
             north, east, _ = v.global_to_ned(lat, lon, v.config.home[2])
         else:
             north, east = est.position[0], est.position[1]
-        down = (
-            v.global_to_ned(v.config.home[0], v.config.home[1], alt)[2]
-            if math.isfinite(alt)
-            else math.nan
-        )
+        down = v.config.home[2] - alt if math.isfinite(alt) else math.nan
         return north, east, down
 
     def _execute(self, command: int, p, x: float, y: float, z: float, frame) -> Result:

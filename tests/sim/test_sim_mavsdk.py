@@ -92,6 +92,7 @@ def test_full_flight_arm_takeoff_hold_goto_offboard_orbit_land_disarm(port):
             for _ in range(10):
                 p = (await tel.position_velocity_ned()).position
                 radii.append(math.hypot(p.north_m - centre.north_m, p.east_m - centre.east_m))
+                assert p.down_m == pytest.approx(centre.down_m, abs=0.3)  # level circle
                 await asyncio.sleep(0.1)
             assert 4.6 < min(radii) and max(radii) < 5.5, radii
 
