@@ -22,6 +22,7 @@ import socket
 import struct
 import time
 from dataclasses import replace
+from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -482,7 +483,8 @@ class MavlinkLink:
         if name not in PARAMETERS or not math.isfinite(msg.param_value):
             return  # PX4 stays silent on unknown parameters too
         ap = self.vehicle.autopilot
-        ap.config = replace(ap.config, **{PARAMETERS[name]: float(msg.param_value)})
+        changes: dict[str, Any] = {PARAMETERS[name]: float(msg.param_value)}
+        ap.config = replace(ap.config, **changes)
         self._send_param(name)
 
     # -- setpoints -----------------------------------------------------------------------------

@@ -102,6 +102,7 @@ class _Flight:
     def _sample(self) -> None:
         v = self.vehicle
         p = v.state.position
+        assert self._start is not None  # _sample runs only after start()
         self.times.append(v.time - self._start)
         self.positions.append((p[0] + self.origin[0], p[1] + self.origin[1], p[2]))
         self._next += self.period
@@ -267,7 +268,7 @@ def record_behaviours(
         Grouped by behaviour, in the order of ``behaviours``.
     """
     rng = np.random.default_rng(seed)
-    tracks = []
+    tracks: list[JointTrack] = []
     for behaviour in behaviours:
         record = _RECORDERS[behaviour]
         streams = rng.spawn(per_behaviour)
