@@ -167,7 +167,7 @@ def test_pre_arm_denial_comes_with_a_chunked_statustext(port, station):
 
 def test_flight_log_records_the_flight(port, station, tmp_path):
     path = tmp_path / "flight.csv"
-    config = SimSettings(base_port=port, speed=8.0, estimator_ready_s=0.3, log=path)
+    config = SimSettings(base_port=port, speed=4.0, estimator_ready_s=0.3, log=path)
     with running(config):
         station.wait("SYS_STATUS", 5.0, lambda m: m.onboard_control_sensors_health & 32)
         station.command(400, 1.0)
