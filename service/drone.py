@@ -1,0 +1,656 @@
+"""The drone adapter: the one place that owns the ``mavsdk`` link (style rule 4).
+
+The rest of the service speaks in :class:`Intent` s (take off, land, hover, summon, circle,
+stop) and reads a :class:`DroneState`; this module turns intents into MAVSDK calls and
+telemetry into state. The model:
+
+* **One worker, newest intent wins.** :meth:`Drone.request` never blocks. One worker task
+  carries out intents one at a time; an intent still waiting when a newer one arrives is
+  dropped and recorded ``"superseded"``. A ``"stop"`` preempts: it cancels the running action
+  (recorded ``"superseded"``) and the vehicle is told to hold at once.
+* **Actions finish in telemetry, not at the acknowledgement.** ``take_off`` is done at the
+  take-off height, ``summon`` when the vehicle has stopped near the target, ``land`` when it
+  is on the ground and disarmed, ``circle`` once the orbit has begun, ``hover`` / ``stop``
+  once Hold is accepted.
+* **Nothing escapes the worker.** MAVSDK errors, timeouts and a dropped link become a
+  ``"failed: <why>"`` record; refusals the adapter can tell in advance (summon on the ground)
+  are ``"refused: <why>"``.
+* **The link heals itself.** MAVSDK keeps listening on the URL; when the vehicle's heartbeats
+  stop (MAVSDK notices ~3 s later) ``state.connected`` turns False, and True again when the
+  same system is heard again.
+
+MAVSDK 4 (the ctypes binding of the C++ core) blocks in its action calls; they run in
+executor threads, one at a time behind a lock, so a stop's Hold always goes out after the
+command in flight and never before it.
+
+>>> drone = Drone("udpin://0.0.0.0:14540")  # doctest: +SKIP
+>>> await drone.start(); await drone.wait_connected(10)  # doctest: +SKIP
+>>> drone.request(Intent("take_off", source="alice", height_m=3.0))  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import math
+import threading
+import time
+from collections import deque
+from collections.abc import AsyncIterator, Awaitable, Callable
+from dataclasses import dataclass, replace
+from types import SimpleNamespace
+from typing import Any
+
+log = logging.getLogger(__name__)
+
+ACTIONS = ("take_off", "land", "hover", "summon", "circle", "stop")
+EARTH_RADIUS_M = 6378137.0  # WGS84 equatorial radius: flat-earth offsets around home
+
+
+@dataclass(frozen=True)
+class Intent:
+    """What the service wants the vehicle to do.
+
+    Parameters
+    ----------
+    action : str
+        One of :data:`ACTIONS`.
+    source : str
+        Who asked: a user id, ``"rest"``, ``"zenoh"``, ``"safety"``.
+    reason : str
+        Free text kept in the command log.
+    target_ned : tuple of float, optional
+        Summon target, metres (north, east, down) from home.
+    height_m : float, optional
+        Take-off height above home (default :attr:`DroneSettings.takeoff_height_m`).
+    radius_m : float, optional
+        Orbit radius (default :attr:`DroneSettings.orbit_radius_m`).
+    """
+
+    action: str
+    source: str
+    reason: str = ""
+    target_ned: tuple[float, float, float] | None = None
+    height_m: float | None = None
+    radius_m: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.action not in ACTIONS:
+            raise ValueError(f"unknown action {self.action!r}; expected one of {ACTIONS}")
+
+
+@dataclass
+class DroneState:
+    """The vehicle as telemetry last described it.
+
+    ``position_ned`` is the autopilot's local frame (PX4 and the simulator: origin where the
+    vehicle started, i.e. home); ``relative_altitude_m`` is height above home;
+    ``updated_monotonic`` is :func:`time.monotonic` at the last telemetry update (0: never).
+    """
+
+    connected: bool = False
+    armed: bool = False
+    in_air: bool = False
+    flight_mode: str = "UNKNOWN"
+    position_ned: tuple[float, float, float] | None = None
+    relative_altitude_m: float | None = None
+    latitude_deg: float | None = None
+    longitude_deg: float | None = None
+    battery_percent: float | None = None
+    updated_monotonic: float = 0.0
+    velocity_ned: tuple[float, float, float] | None = None
+    """Velocity north, east, down (m/s)."""
+    health_ok: bool = False
+    """MAVSDK's ``health_all_ok``: the autopilot would accept arming."""
+    home: tuple[float, float, float] | None = None
+    """Home latitude, longitude (degrees) and altitude AMSL (m)."""
+    status_text: str = ""
+    """The autopilot's last STATUSTEXT (e.g. why it denied a command)."""
+
+
+@dataclass(frozen=True)
+class CommandRecord:
+    """What became of one intent: ``result`` is ``"ok"``, ``"failed: <why>"``,
+    ``"superseded"`` or ``"refused: <why>"``; ``started`` is wall time (:func:`time.time`)
+    it started (for a superseded intent: when it was requested)."""
+
+    started: float
+    intent: Intent
+    result: str
+    duration_s: float
+
+
+@dataclass(frozen=True)
+class DroneSettings:
+    """How the adapter flies.
+
+    Parameters
+    ----------
+    takeoff_height_m, orbit_radius_m, orbit_speed_m_s : float
+        Defaults for intents that do not say.
+    command_timeout_s : float
+        Longest wait for one MAVSDK call (MAVSDK itself gives up after ~2 s without an ACK).
+    action_timeout_s : float
+        Longest wait for an action to complete in telemetry (climb, flight, landing).
+    arrive_tolerance_m : float
+        Summon is done within this distance of the target...
+    settled_speed_m_s : float
+        ...moving slower than this.
+    height_tolerance_m : float
+        Take-off is done within this of the height.
+    history : int
+        Command records kept.
+    """
+
+    takeoff_height_m: float = 3.0
+    orbit_radius_m: float = 2.0
+    orbit_speed_m_s: float = 1.0
+    command_timeout_s: float = 10.0
+    action_timeout_s: float = 60.0
+    arrive_tolerance_m: float = 0.5
+    settled_speed_m_s: float = 0.3
+    height_tolerance_m: float = 0.3
+    history: int = 200
+
+    def __post_init__(self) -> None:
+        for name in (
+            "takeoff_height_m",
+            "orbit_radius_m",
+            "orbit_speed_m_s",
+            "command_timeout_s",
+            "action_timeout_s",
+            "arrive_tolerance_m",
+            "settled_speed_m_s",
+            "height_tolerance_m",
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"DroneSettings.{name} must be a positive number, got {value}")
+        if self.history < 1:
+            raise ValueError(f"DroneSettings.history must be >= 1, got {self.history}")
+
+
+class _Failed(Exception):
+    """An action that cannot complete; its message becomes ``"failed: <message>"``."""
+
+
+class _Refused(Exception):
+    """An action that makes no sense in the vehicle's state: ``"refused: <message>"``."""
+
+
+def _load_mavsdk() -> SimpleNamespace:
+    # mavsdk loads a native library. Importing it when a Drone starts keeps the domain types
+    # above importable by the pure safety gate (service.safety) without it.
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkError
+    from mavsdk.asyncio.plugins.action import ActionAsync, OrbitYawBehavior
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+    return SimpleNamespace(
+        ComponentType=ComponentType,
+        Configuration=Configuration,
+        Mavsdk=Mavsdk,
+        MavsdkError=MavsdkError,
+        ActionAsync=ActionAsync,
+        OrbitYawBehavior=OrbitYawBehavior,
+        TelemetryAsync=TelemetryAsync,
+    )
+
+
+def ned_to_global(
+    home: tuple[float, float, float], ned: tuple[float, float, float]
+) -> tuple[float, float, float]:
+    """(lat, lon, altitude AMSL) of a point ``ned`` metres from ``home`` (flat earth).
+
+    >>> lat, lon, alt = ned_to_global((47.0, 8.0, 500.0), (0.0, 0.0, -3.0))
+    >>> (lat, lon, alt)
+    (47.0, 8.0, 503.0)
+    """
+    lat, lon, alt = home
+    north, east, down = ned
+    return (
+        lat + math.degrees(north / EARTH_RADIUS_M),
+        lon + math.degrees(east / (EARTH_RADIUS_M * math.cos(math.radians(lat)))),
+        alt - down,
+    )
+
+
+def global_to_ned(
+    home: tuple[float, float, float], point: tuple[float, float, float]
+) -> tuple[float, float, float]:
+    """The inverse of :func:`ned_to_global`."""
+    lat0, lon0, alt0 = home
+    lat, lon, alt = point
+    return (
+        math.radians(lat - lat0) * EARTH_RADIUS_M,
+        math.radians(lon - lon0) * EARTH_RADIUS_M * math.cos(math.radians(lat0)),
+        alt0 - alt,
+    )
+
+
+class Drone:
+    """One vehicle over MAVSDK, driven by :class:`Intent` s.
+
+    Parameters
+    ----------
+    url : str
+        MAVSDK connection URL, e.g. ``"udpin://0.0.0.0:14540"``.
+    settings : DroneSettings, optional
+
+    Attributes
+    ----------
+    url : str
+    settings : DroneSettings
+    """
+
+    def __init__(self, url: str, settings: DroneSettings | None = None):
+        self.url = url
+        self.settings = settings if settings is not None else DroneSettings()
+        self._state = DroneState()
+        self._records: deque[CommandRecord] = deque(maxlen=self.settings.history)
+        self._m: SimpleNamespace | None = None
+        self._mavsdk: Any = None
+        self._system: Any = None
+        self._action: Any = None
+        self._telemetry: Any = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._loop_thread: int | None = None
+        self._tasks: list[asyncio.Task] = []
+        self._calls: set[asyncio.Task] = set()  # MAVSDK calls in flight (in executor threads)
+        self._call_lock: asyncio.Lock | None = None
+        self._wake: asyncio.Event | None = None
+        self._pending_stop: tuple[Intent, float] | None = None
+        self._pending: tuple[Intent, float] | None = None
+        self._current: asyncio.Task | None = None
+        self._current_is_stop = False
+        self._global: tuple[float, float, float] | None = None  # lat, lon, alt AMSL
+        self._velocity_ned: tuple[float, float, float] | None = None
+        self._status_since = 0.0  # monotonic time of the last STATUSTEXT
+        self._closed = False
+
+    # -- public API --------------------------------------------------------------------------
+
+    @property
+    def state(self) -> DroneState:
+        """A snapshot of the vehicle's state (a copy: it does not change under you)."""
+        return replace(self._state)
+
+    @property
+    def commands(self) -> list[CommandRecord]:
+        """What became of the latest intents, oldest first (at most ``settings.history``)."""
+        return list(self._records)
+
+    async def start(self) -> None:
+        """Open the link and return; discovery, telemetry and the worker run in the background.
+
+        Raises
+        ------
+        ConnectionError
+            If MAVSDK cannot open ``url`` (bad URL, port in use).
+        RuntimeError
+            If called twice.
+        """
+        if self._mavsdk is not None or self._closed:
+            raise RuntimeError("Drone.start() may be called once (make a new Drone instead)")
+        m = self._m = _load_mavsdk()
+        self._loop = asyncio.get_running_loop()
+        self._loop_thread = threading.get_ident()
+        self._call_lock = asyncio.Lock()
+        self._wake = asyncio.Event()
+        config = m.Configuration.create_with_component_type(m.ComponentType.GROUND_STATION)
+        self._mavsdk = m.Mavsdk(config)
+        try:
+            await self._mavsdk.add_any_connection(self.url)
+        except m.MavsdkError as error:
+            self._mavsdk.destroy()
+            self._mavsdk = None
+            raise ConnectionError(f"MAVSDK cannot open {self.url!r}: {error}") from error
+        self._tasks.append(asyncio.create_task(self._discover(), name="drone-discover"))
+        self._tasks.append(asyncio.create_task(self._worker(), name="drone-worker"))
+        if self._pending_stop is not None or self._pending is not None:
+            self._wake.set()
+
+    async def close(self) -> None:
+        """Stop the worker and telemetry, wait for MAVSDK calls in flight, release MAVSDK."""
+        if self._closed:
+            return
+        self._closed = True
+        for pending in (self._pending_stop, self._pending):
+            if pending is not None:
+                self._record(pending[0], pending[1], "failed: the drone adapter closed", 0.0)
+        self._pending_stop = self._pending = None
+        if self._current is not None:
+            self._current.cancel()
+        for task in self._tasks:
+            task.cancel()
+        await asyncio.gather(*self._tasks, return_exceptions=True)
+        if self._calls:  # a blocked MAVSDK call must return before MAVSDK is destroyed
+            await asyncio.wait(self._calls, timeout=self.settings.command_timeout_s)
+        if self._mavsdk is not None:
+            self._mavsdk.destroy()
+        self._state.connected = False
+
+    async def __aenter__(self) -> Drone:
+        await self.start()
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        await self.close()
+
+    async def wait_connected(self, timeout: float) -> bool:
+        """True once the vehicle is connected, False if ``timeout`` seconds pass first."""
+        deadline = time.monotonic() + timeout
+        while not self._state.connected:
+            if time.monotonic() >= deadline:
+                return False
+            await asyncio.sleep(0.05)
+        return True
+
+    def request(self, intent: Intent) -> None:
+        """Ask for ``intent``; never blocks, never raises for the vehicle's sake.
+
+        Newest wins: an intent not yet started is replaced (recorded ``"superseded"``). A
+        ``"stop"`` also cancels the running action and runs next. Safe to call from another
+        thread (it hops onto the event loop).
+        """
+        if not isinstance(intent, Intent):
+            raise TypeError(f"request() takes an Intent, got {type(intent).__name__}")
+        loop = self._loop
+        if loop is not None and threading.get_ident() != self._loop_thread:
+            loop.call_soon_threadsafe(self.request, intent)
+            return
+        if self._closed:
+            self._record(intent, time.time(), "failed: the drone adapter is closed", 0.0)
+            return
+        now = time.time()
+        if intent.action == "stop":
+            for pending in (self._pending_stop, self._pending):
+                if pending is not None:
+                    self._supersede(pending)
+            self._pending = None
+            self._pending_stop = (intent, now)
+            if self._current is not None and not self._current.done():
+                self._current.cancel()
+        else:
+            if self._pending is not None:
+                self._supersede(self._pending)
+            self._pending = (intent, now)
+        if self._wake is not None:
+            self._wake.set()
+
+    # -- the worker --------------------------------------------------------------------------
+
+    async def _worker(self) -> None:
+        assert self._wake is not None
+        while True:
+            await self._wake.wait()
+            self._wake.clear()
+            while True:
+                if self._pending_stop is not None:
+                    (intent, _), self._pending_stop = self._pending_stop, None
+                elif self._pending is not None:
+                    (intent, _), self._pending = self._pending, None
+                else:
+                    break
+                await self._run(intent)
+
+    async def _run(self, intent: Intent) -> None:
+        started, t0 = time.time(), time.monotonic()
+        task = asyncio.create_task(self._execute(intent), name=f"drone-{intent.action}")
+        self._current = task
+        try:
+            await asyncio.wait({task})
+        except asyncio.CancelledError:  # the adapter is closing
+            task.cancel()
+            await asyncio.gather(task, return_exceptions=True)
+            self._record(intent, started, "failed: the drone adapter closed", 0.0)
+            raise
+        finally:
+            self._current = None
+        if task.cancelled():
+            result = "superseded"
+        else:
+            error = task.exception()
+            if error is None:
+                result = "ok"
+            elif isinstance(error, _Refused):
+                result = f"refused: {error}"
+            elif isinstance(error, _Failed):
+                result = f"failed: {error}"
+            else:  # a bug or an unexpected MAVSDK error: log it, never let it kill the worker
+                log.error("drone: %s raised", intent.action, exc_info=error)
+                result = f"failed: {type(error).__name__}: {error}"
+        duration = time.monotonic() - t0
+        self._record(intent, started, result, duration)
+        log.info("drone: %s from %s -> %s (%.2f s)", intent.action, intent.source, result, duration)
+
+    def _supersede(self, pending: tuple[Intent, float]) -> None:
+        intent, requested = pending
+        self._record(intent, requested, "superseded", time.time() - requested)
+
+    def _record(self, intent: Intent, started: float, result: str, duration: float) -> None:
+        self._records.append(CommandRecord(started, intent, result, duration))
+
+    async def _execute(self, intent: Intent) -> None:
+        if self._action is None or not self._state.connected:
+            raise _Failed("not connected to the vehicle")
+        action = {
+            "take_off": self._take_off,
+            "land": self._land,
+            "hover": self._hover,
+            "summon": self._summon,
+            "circle": self._circle,
+            "stop": self._hover,
+        }[intent.action]
+        await action(intent)
+
+    # -- the actions ---------------------------------------------------------------------------
+
+    async def _take_off(self, intent: Intent) -> None:
+        height = intent.height_m if intent.height_m is not None else self.settings.takeoff_height_m
+        if not (math.isfinite(height) and height > 0):
+            raise _Refused(f"take-off height {height} m is not a positive number")
+        if self._state.in_air:
+            raise _Refused("already in the air")
+        await self._call("set_takeoff_altitude", lambda a: a.set_takeoff_altitude(height))
+        if not self._state.armed:
+            await self._call("arm", lambda a: a.arm())
+        await self._call("takeoff", lambda a: a.takeoff())
+        tolerance, settled = self.settings.height_tolerance_m, self.settings.settled_speed_m_s
+
+        def reached(s: DroneState) -> bool:  # at the height and no longer climbing
+            return (
+                s.relative_altitude_m is not None
+                and abs(s.relative_altitude_m - height) < tolerance
+                and self._velocity_ned is not None
+                and abs(self._velocity_ned[2]) < settled
+            )
+
+        await self._wait_until(reached, f"the take-off height {height:.1f} m")
+
+    async def _land(self, intent: Intent) -> None:
+        if not self._state.armed and not self._state.in_air:
+            raise _Refused("on the ground already")
+        await self._call("land", lambda a: a.land())
+        await self._wait_until(
+            lambda s: not s.in_air and not s.armed, "touchdown and disarm after landing"
+        )
+
+    async def _hover(self, intent: Intent) -> None:
+        await self._call("hold", lambda a: a.hold())
+
+    async def _summon(self, intent: Intent) -> None:
+        if intent.target_ned is None:
+            raise _Refused("summon needs a target (target_ned)")
+        if not all(math.isfinite(c) for c in intent.target_ned):
+            raise _Refused(f"summon target {intent.target_ned} is not finite")
+        if not self._state.in_air:
+            raise _Refused("not in the air")
+        home = self._state.home
+        if home is None:
+            raise _Failed("the vehicle has not reported its home position yet")
+        target = intent.target_ned
+        lat, lon, alt = ned_to_global(home, target)
+        await self._call("goto_location", lambda a: a.goto_location(lat, lon, alt, math.nan))
+        tolerance, settled = self.settings.arrive_tolerance_m, self.settings.settled_speed_m_s
+
+        def arrived(_: DroneState) -> bool:
+            if self._global is None or self._velocity_ned is None:
+                return False
+            here = global_to_ned(home, self._global)
+            return math.dist(here, target) < tolerance and math.hypot(*self._velocity_ned) < settled
+
+        await self._wait_until(arrived, f"arrival at {tuple(round(c, 1) for c in target)}")
+
+    async def _circle(self, intent: Intent) -> None:
+        radius = intent.radius_m if intent.radius_m is not None else self.settings.orbit_radius_m
+        if not (math.isfinite(radius) and radius > 0):
+            raise _Refused(f"orbit radius {radius} m is not a positive number")
+        if not self._state.in_air or self._global is None:
+            raise _Refused("not in the air")
+        lat, lon, alt = self._global
+        speed = self.settings.orbit_speed_m_s
+        assert self._m is not None
+        yaw = self._m.OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER
+        await self._call("do_orbit", lambda a: a.do_orbit(radius, speed, yaw, lat, lon, alt))
+        # PX4's Orbit is reported by MAVSDK as POSCTL (it has no orbit flight mode).
+        await self._wait_until(
+            lambda s: s.flight_mode == "POSCTL",
+            "the orbit to begin",
+            self.settings.command_timeout_s,
+        )
+
+    # -- MAVSDK plumbing -------------------------------------------------------------------------
+
+    async def _call(self, name: str, fn: Callable[[Any], Awaitable[Any]]) -> Any:
+        """One action call, serialised with the others and shielded from cancellation.
+
+        A cancelled caller (a stop preempting) leaves the call running in its executor
+        thread; the lock keeps the next call (the stop's Hold) behind it, in order.
+        """
+        assert self._call_lock is not None and self._m is not None
+        lock, action, m = self._call_lock, self._action, self._m
+        since = time.monotonic()
+
+        async def locked() -> Any:
+            async with lock:
+                return await fn(action)
+
+        task = asyncio.create_task(locked(), name=f"mavsdk-{name}")
+        self._calls.add(task)
+        task.add_done_callback(self._calls.discard)
+        try:
+            return await asyncio.wait_for(
+                asyncio.shield(task), timeout=self.settings.command_timeout_s
+            )
+        except TimeoutError:
+            raise _Failed(
+                f"{name}: no answer within {self.settings.command_timeout_s:g} s"
+            ) from None
+        except m.MavsdkError as error:
+            result = getattr(error, "result", None)
+            why = result.name if result is not None else str(error)
+            text = self._state.status_text
+            if text and self._status_since >= since:
+                why = f"{why} ({text})"
+            raise _Failed(f"{name}: {why}") from None
+
+    async def _wait_until(
+        self, done: Callable[[DroneState], bool], what: str, timeout: float | None = None
+    ) -> None:
+        timeout = self.settings.action_timeout_s if timeout is None else timeout
+        deadline = time.monotonic() + timeout
+        while not done(self._state):
+            if not self._state.connected:
+                raise _Failed(f"link lost while waiting for {what}")
+            if time.monotonic() >= deadline:
+                raise _Failed(f"timed out after {timeout:g} s waiting for {what}")
+            await asyncio.sleep(0.05)
+
+    async def _discover(self) -> None:
+        m = self._m
+        assert m is not None
+        system = None
+        while system is None:  # negative timeout: wait until an autopilot is heard
+            system = await self._mavsdk.first_autopilot(-1.0)
+            if system is None and not self._closed:
+                await asyncio.sleep(0.5)  # destroy() ends the wait with None
+        self._system = system
+        self._action = m.ActionAsync(system)
+        telemetry = self._telemetry = m.TelemetryAsync(system)
+        self._state.connected = await system.is_connected()
+        log.info("drone: autopilot discovered on %s", self.url)
+        s = self._state
+
+        def connected(value: bool) -> None:
+            if s.connected != value:
+                log.warning("drone: link %s (%s)", "regained" if value else "lost", self.url)
+            s.connected = value
+
+        def position(p: Any) -> None:
+            s.latitude_deg, s.longitude_deg = p.latitude_deg, p.longitude_deg
+            s.relative_altitude_m = p.relative_altitude_m
+            self._global = (p.latitude_deg, p.longitude_deg, p.absolute_altitude_m)
+
+        def position_velocity(pv: Any) -> None:
+            p, v = pv.position, pv.velocity
+            s.position_ned = (p.north_m, p.east_m, p.down_m)
+            s.velocity_ned = self._velocity_ned = (v.north_m_s, v.east_m_s, v.down_m_s)
+
+        def armed(value: bool) -> None:
+            s.armed = value
+
+        def in_air(value: bool) -> None:
+            s.in_air = value
+
+        def flight_mode(mode: Any) -> None:
+            s.flight_mode = mode.name
+
+        def battery(b: Any) -> None:
+            s.battery_percent = b.remaining_percent if math.isfinite(b.remaining_percent) else None
+
+        def home(h: Any) -> None:
+            if math.isfinite(h.latitude_deg) and math.isfinite(h.longitude_deg):
+                s.home = (h.latitude_deg, h.longitude_deg, h.absolute_altitude_m)
+
+        def health(value: bool) -> None:
+            s.health_ok = value
+
+        def status_text(t: Any) -> None:
+            s.status_text = t.text
+            self._status_since = time.monotonic()
+
+        streams: list[tuple[AsyncIterator[Any], Callable[[Any], None]]] = [
+            (system.is_connected_state(), connected),
+            (telemetry.subscribe_position(), position),
+            (telemetry.subscribe_position_velocity_ned(), position_velocity),
+            (telemetry.subscribe_armed(), armed),
+            (telemetry.subscribe_in_air(), in_air),
+            (telemetry.subscribe_flight_mode(), flight_mode),
+            (telemetry.subscribe_battery(), battery),
+            (telemetry.subscribe_home(), home),
+            (telemetry.subscribe_health_all_ok(), health),
+            (telemetry.subscribe_status_text(), status_text),
+        ]
+        for stream, apply in streams:
+            self._tasks.append(asyncio.create_task(self._follow(stream, apply)))
+
+    async def _follow(self, stream: AsyncIterator[Any], apply: Callable[[Any], None]) -> None:
+        """Apply each item of a telemetry stream to the state until cancelled."""
+        async for item in stream:
+            try:
+                apply(item)
+            except (AttributeError, TypeError, ValueError):  # one odd message, not the stream
+                log.exception("drone: bad telemetry item %r", item)
+            self._state.updated_monotonic = time.monotonic()
+
+
+__all__ = [
+    "ACTIONS",
+    "CommandRecord",
+    "Drone",
+    "DroneSettings",
+    "DroneState",
+    "Intent",
+    "global_to_ned",
+    "ned_to_global",
+]

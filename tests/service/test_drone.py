@@ -1,0 +1,236 @@
+"""The drone adapter flying the simulator through the real ``mavsdk`` package (no mocks).
+
+One vehicle and one :class:`Drone` serve the whole module (at 4x, on a free UDP port); the
+tests run in file order, each putting the vehicle where it needs it first (``airborne``), and
+the last one takes the vehicle away and brings it back on the same port.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import itertools
+import math
+import time
+from collections.abc import AsyncIterator, Callable, Iterator
+
+import pytest
+import pytest_asyncio
+
+from service.drone import CommandRecord, Drone, DroneSettings, DroneState, Intent
+from sim import SimRunner, SimSettings, running
+from sim.testing import free_udp_port
+
+pytestmark = pytest.mark.asyncio(loop_scope="module")
+
+FAST = 4.0  # simulated seconds per wall second
+
+
+class Vehicle:
+    """The module's simulated vehicle, which a test may stop and start again on its port."""
+
+    def __init__(self, port: int):
+        self.port = port
+        self.sim: SimRunner | None = None
+        self._stack = contextlib.ExitStack()
+
+    def start(self) -> SimRunner:
+        settings = SimSettings(base_port=self.port, speed=FAST, estimator_ready_s=0.5)
+        self.sim = self._stack.enter_context(running(settings))
+        return self.sim
+
+    def stop(self) -> None:
+        self._stack.close()
+        self.sim = None
+
+
+@pytest.fixture(scope="module")
+def vehicle() -> Iterator[Vehicle]:
+    v = Vehicle(free_udp_port())
+    v.start()
+    yield v
+    v.stop()
+
+
+@pytest_asyncio.fixture(loop_scope="module", scope="module")
+async def drone(vehicle: Vehicle) -> AsyncIterator[Drone]:
+    d = Drone(f"udpin://0.0.0.0:{vehicle.port}", DroneSettings(action_timeout_s=30.0))
+    await d.start()
+    assert await d.wait_connected(10)
+    await until(lambda: d.state.health_ok and d.state.home is not None, 10)
+    yield d
+    await d.close()
+
+
+async def until(predicate: Callable[[], bool], timeout: float, what: str = "") -> float:
+    """Wall seconds until ``predicate()`` holds (fails the test after ``timeout``)."""
+    t0 = time.monotonic()
+    while not predicate():
+        if time.monotonic() - t0 > timeout:
+            raise AssertionError(f"not within {timeout} s: {what}")
+        await asyncio.sleep(0.02)
+    return time.monotonic() - t0
+
+
+async def do(drone: Drone, intent: Intent, timeout: float = 30.0) -> CommandRecord:
+    """Request ``intent`` and return its record once the worker has finished with it."""
+    drone.request(intent)
+    await until(lambda: any(c.intent is intent for c in drone.commands), timeout, intent.action)
+    return next(c for c in drone.commands if c.intent is intent)
+
+
+async def airborne(drone: Drone, height: float = 3.0) -> None:
+    if not drone.state.in_air:
+        record = await do(drone, Intent("take_off", "test", height_m=height))
+        assert record.result == "ok", record
+
+
+def speed(state: DroneState) -> float:
+    return math.hypot(*state.velocity_ned) if state.velocity_ned is not None else 0.0
+
+
+def horizontal(state: DroneState) -> tuple[float, float]:
+    assert state.position_ned is not None
+    return state.position_ned[0], state.position_ned[1]
+
+
+async def test_take_off_reaches_the_height(drone: Drone) -> None:
+    assert not drone.state.in_air and not drone.state.armed
+    record = await do(drone, Intent("take_off", "alice", height_m=3.0))
+    assert record.result == "ok", record
+    state = drone.state
+    assert state.armed and state.in_air
+    assert state.relative_altitude_m == pytest.approx(3.0, abs=0.3)
+    assert record.duration_s < 5.0  # ~0.8 s wall at 4x
+    again = await do(drone, Intent("take_off", "alice"))
+    assert again.result == "refused: already in the air"
+
+
+async def test_hover_holds_position(drone: Drone) -> None:
+    await airborne(drone)
+    record = await do(drone, Intent("hover", "alice"))
+    assert record.result == "ok", record
+    await asyncio.sleep(0.3)
+    start = horizontal(drone.state)
+    await asyncio.sleep(1.0)  # 4 s simulated
+    state = drone.state
+    assert state.flight_mode == "HOLD"
+    assert math.dist(horizontal(state), start) < 0.3
+    assert state.relative_altitude_m == pytest.approx(3.0, abs=0.3)
+
+
+async def test_summon_flies_to_the_target_and_stops_there(drone: Drone) -> None:
+    await airborne(drone)
+    target = (6.0, -4.0, -4.0)
+    record = await do(drone, Intent("summon", "alice", target_ned=target))
+    assert record.result == "ok", record
+    assert drone.state.position_ned is not None
+    assert math.dist(drone.state.position_ned, target) < 0.5
+    await asyncio.sleep(0.5)  # stopped: still there 2 s (simulated) later
+    assert drone.state.position_ned is not None
+    assert math.dist(drone.state.position_ned, target) < 0.5
+    assert drone.state.flight_mode == "HOLD"
+
+
+async def test_circle_orbits_the_current_position(drone: Drone) -> None:
+    await airborne(drone)
+    centre = horizontal(drone.state)
+    record = await do(drone, Intent("circle", "alice", radius_m=2.0))
+    assert record.result == "ok", record
+    assert drone.state.flight_mode == "POSCTL"  # PX4's Orbit as MAVSDK reports it
+    await asyncio.sleep(1.5)  # out to the circle
+    radii, angles = [], []
+    for _ in range(25):  # 2.5 s wall = 10 s simulated: ~0.8 turn at 1 m/s on 2 m
+        north, east = horizontal(drone.state)
+        radii.append(math.hypot(north - centre[0], east - centre[1]))
+        angles.append(math.atan2(east - centre[1], north - centre[0]))
+        await asyncio.sleep(0.1)
+    assert 1.6 < min(radii) and max(radii) < 2.5, radii
+    turned = abs(sum(math.remainder(b - a, math.tau) for a, b in itertools.pairwise(angles)))
+    assert turned > math.pi, turned  # it goes round, not back and forth
+
+
+async def test_newest_intent_wins(drone: Drone) -> None:
+    await airborne(drone)
+    # Two at once: the first has not started when the second arrives.
+    first = Intent("summon", "alice", target_ned=(0.0, 0.0, -3.0))
+    second = Intent("hover", "alice")
+    drone.request(first)
+    record = await do(drone, second)
+    assert record.result == "ok"
+    assert next(c for c in drone.commands if c.intent is first).result == "superseded"
+    # While one runs, a waiting intent is replaced by a newer one, which runs after it.
+    running_one = Intent("summon", "alice", target_ned=(8.0, 8.0, -3.0))
+    waiting = Intent("circle", "alice")
+    newest = Intent("hover", "alice")
+    drone.request(running_one)
+    await asyncio.sleep(0.2)
+    drone.request(waiting)
+    assert (await do(drone, newest)).result == "ok"
+    results = {c.intent.action: c.result for c in drone.commands[-3:]}
+    assert results == {"circle": "superseded", "summon": "ok", "hover": "ok"}
+
+
+async def test_stop_preempts_a_running_action_and_holds(drone: Drone) -> None:
+    await airborne(drone)
+    far = Intent("summon", "alice", target_ned=(-12.0, -12.0, -3.0))
+    drone.request(far)
+    await until(lambda: speed(drone.state) > 1.0, 5, "moving")
+    t0 = time.monotonic()
+    record = await do(drone, Intent("stop", "rest"))
+    assert record.result == "ok" and time.monotonic() - t0 < 0.5
+    assert next(c for c in drone.commands if c.intent is far).result == "superseded"
+    await asyncio.sleep(1.0)  # braked and holding, far from the summon target
+    assert drone.state.flight_mode == "HOLD"
+    assert drone.state.position_ned is not None
+    assert math.dist(drone.state.position_ned, far.target_ned) > 3.0  # type: ignore[arg-type]
+    assert speed(drone.state) < 0.3
+
+
+async def test_land_lands_and_disarms(drone: Drone) -> None:
+    await airborne(drone)
+    record = await do(drone, Intent("land", "alice"))
+    assert record.result == "ok", record
+    state = drone.state
+    assert not state.in_air and not state.armed
+    assert state.relative_altitude_m is not None and abs(state.relative_altitude_m) < 0.2
+    summon = await do(drone, Intent("summon", "alice", target_ned=(1.0, 1.0, -2.0)))
+    assert summon.result == "refused: not in the air"
+
+
+async def test_commands_without_a_vehicle_fail_and_do_not_crash() -> None:
+    async with Drone(f"udpin://0.0.0.0:{free_udp_port()}") as lonely:
+        assert not await lonely.wait_connected(0.3)
+        for action in ("take_off", "hover", "stop"):
+            record = await do(lonely, Intent(action, "alice"), timeout=2)
+            assert record.result == "failed: not connected to the vehicle"
+        assert not lonely.state.connected
+
+
+async def test_link_loss_fails_the_action_and_the_drone_reconnects(
+    drone: Drone, vehicle: Vehicle
+) -> None:
+    await airborne(drone)
+    away = Intent("summon", "alice", target_ned=(20.0, 0.0, -3.0))
+    drone.request(away)
+    await asyncio.sleep(0.2)
+    vehicle.stop()  # the vehicle goes away mid-flight
+    lost = await until(lambda: not drone.state.connected, 8, "link loss seen")
+    assert 1.0 < lost < 6.0  # MAVSDK: ~3 s after the last heartbeat
+    record = await do(drone, Intent("hover", "alice"), timeout=10)
+    assert record.result == "failed: not connected to the vehicle"
+    summon = next(c for c in drone.commands if c.intent is away)
+    assert summon.result.startswith("failed: link lost"), summon
+
+    vehicle.start()  # a fresh vehicle on the same port
+    await until(lambda: drone.state.connected, 10, "reconnected")
+    await until(lambda: drone.state.health_ok and not drone.state.in_air, 10, "fresh telemetry")
+    assert (await do(drone, Intent("take_off", "alice", height_m=2.0))).result == "ok"
+    assert drone.state.relative_altitude_m == pytest.approx(2.0, abs=0.3)
+
+
+async def test_intents_and_settings_are_checked() -> None:
+    with pytest.raises(ValueError, match="unknown action"):
+        Intent("flip", "alice")
+    with pytest.raises(ValueError, match="positive"):
+        DroneSettings(takeoff_height_m=0.0)
