@@ -1,0 +1,349 @@
+"""The safety gates between recognised behaviours and the drone: pure logic, no I/O.
+
+A decision (the dict of :func:`service.hub.decision_to_dict`) becomes an :class:`Intent` only
+if it passes every gate, in this order; the first gate that says no is counted in
+:attr:`SafetyGate.counters` under its reason:
+
+=================  ==========================================================================
+reason             refused because
+=================  ==========================================================================
+malformed          the decision lacks ``user``, ``behaviour`` or a numeric ``confidence``
+disabled           gesture control is off (the default; :meth:`SafetyGate.enable` turns it on)
+not controller     the decision is not from the user who took control
+no gesture         the behaviour is ``no_gesture``
+unknown behaviour  the behaviour names no action
+low confidence     ``confidence < min_confidence``
+dwell              the behaviour has not yet been the decided one for ``dwell_s``
+duplicate          this run of the behaviour has already been acted on (one intent per run)
+already in the     take_off while flying
+air
+not in the air     summon or circle on the ground
+no position        summon or circle before the drone has reported its position
+geofence           the target (or the drone) is outside ``geofence_radius_m`` of home
+height             circle while above ``max_height_m``
+=================  ==========================================================================
+
+A *run* is the span during which one user's decided behaviour stays the same; its clock is
+the ``now`` passed in (the caller's monotonic clock, not the frames' clock). A run that was
+already going when gesture control was enabled, or when its user took control, never acts:
+the person has to begin the gesture again.
+
+:meth:`SafetyGate.on_tick` watches the controlling user's stream: a stall or lost tracking
+while the drone is in the air yields one ``hover`` (not one per tick) until the stream is
+healthy again. :meth:`SafetyGate.stop` always works: it latches gesture control off and
+returns a ``stop`` intent.
+
+>>> gate = SafetyGate(SafetySettings(gesture_control=True, dwell_s=0.0))
+>>> gate.take_control("alice")
+>>> intent = gate.on_decision({"user": "alice", "behaviour": "land", "confidence": 0.95}, 0, None)
+>>> intent.action, intent.source
+('land', 'alice')
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+from .drone import DroneState, Intent
+
+log = logging.getLogger(__name__)
+
+ACTION_OF_BEHAVIOUR = {
+    "take_off": "take_off",
+    "land": "land",
+    "hover": "hover",
+    "summon": "summon",
+    "circle": "circle",
+}
+NO_GESTURE = "no_gesture"
+TRACKING_LOST = "tracking lost"  # the recogniser's no-gesture reason when joints go missing
+
+
+@dataclass(frozen=True)
+class SafetySettings:
+    """The gates' thresholds (``docs/safety.md`` says why each default).
+
+    Parameters
+    ----------
+    min_confidence : float
+        Smallest vote share a behaviour needs to act.
+    dwell_s : float
+        How long a behaviour must stay the decided one before it acts.
+    stall_s : float
+        Seconds without a frame from the controlling user after which a flying drone hovers.
+    max_height_m : float
+        Highest take-off height; no circle above it; summons fly no higher.
+    geofence_radius_m : float
+        Horizontal distance from home no target may exceed.
+    summon_stop_distance_m : float
+        How far from the user a summoned drone stops.
+    takeoff_height_m, orbit_radius_m : float
+        Take-off height and orbit radius of the intents.
+    user_position_ned : tuple of float
+        Where the user stands, metres (north, east, down) from home.
+    gesture_control : bool
+        Whether gestures fly the drone from the start. Off by default: on everyday motion
+        the recogniser produces 2-3 false commands a minute, so a person must turn it on.
+    """
+
+    min_confidence: float = 0.8
+    dwell_s: float = 0.5
+    stall_s: float = 1.0
+    max_height_m: float = 10.0
+    geofence_radius_m: float = 20.0
+    summon_stop_distance_m: float = 2.0
+    takeoff_height_m: float = 3.0
+    orbit_radius_m: float = 2.0
+    user_position_ned: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    gesture_control: bool = False
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.min_confidence <= 1.0:
+            raise ValueError(f"min_confidence must be in [0, 1], got {self.min_confidence}")
+        positive = ("stall_s", "max_height_m", "geofence_radius_m")
+        for name in (*positive, "takeoff_height_m", "orbit_radius_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive number, got {value}")
+        for name in ("dwell_s", "summon_stop_distance_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a number >= 0, got {value}")
+        if self.orbit_radius_m >= self.geofence_radius_m:
+            raise ValueError(
+                f"orbit_radius_m ({self.orbit_radius_m}) must be smaller than "
+                f"geofence_radius_m ({self.geofence_radius_m})"
+            )
+        user = tuple(float(c) for c in self.user_position_ned)
+        if len(user) != 3 or not all(math.isfinite(c) for c in user):
+            raise ValueError(
+                f"user_position_ned must be three finite numbers, got {self.user_position_ned}"
+            )
+        object.__setattr__(self, "user_position_ned", user)  # accept lists from config files
+
+
+@dataclass
+class _Run:
+    """One user's current decided behaviour: since when, and whether it has been acted on."""
+
+    behaviour: str
+    since: float
+    acted: bool = False
+
+
+class SafetyGate:
+    """Turn decisions into intents, or refuse them and count why.
+
+    Parameters
+    ----------
+    settings : SafetySettings
+
+    Attributes
+    ----------
+    enabled : bool
+        Whether gestures may fly the drone (starts as ``settings.gesture_control``).
+    controller : str or None
+        The user whose gestures count.
+    counters : dict of str to int
+        Refusals by reason (see the module docstring).
+    failsafes : dict of str to int
+        Hovers from :meth:`on_tick` by cause (``"stalled"``, ``"tracking lost"``).
+    """
+
+    def __init__(self, settings: SafetySettings):
+        self.settings = settings
+        self.enabled = settings.gesture_control
+        self.controller: str | None = None
+        self.counters: dict[str, int] = {}
+        self.failsafes: dict[str, int] = {}
+        self._runs: dict[str, _Run] = {}
+        self._last_reason: dict[str, str] = {}
+        self._hovered = False  # the failsafe hover went out and the stream has not recovered
+
+    # -- control -------------------------------------------------------------------------------
+
+    def enable(self, on: bool) -> None:
+        """Turn gesture control on or off. Behaviours already under way when it turns on
+        never act: the person has to begin again."""
+        if on and not self.enabled:
+            for run in self._runs.values():
+                run.acted = True
+        self.enabled = bool(on)
+
+    def take_control(self, user: str) -> None:
+        """Make ``user`` the controller if nobody is; a second user is refused (counted
+        ``"control taken"``) until :meth:`release`: the controller stays who it was."""
+        if not isinstance(user, str) or not user:
+            raise ValueError(f"a user id is a non-empty string, got {user!r}")
+        if self.controller not in (None, user):
+            self._count("control taken")
+            log.warning("safety: %s asked for control, %s has it", user, self.controller)
+            return
+        if self.controller != user:
+            run = self._runs.get(user)
+            if run is not None:
+                run.acted = True
+            self._hovered = False
+        self.controller = user
+
+    def release(self) -> None:
+        """Nobody controls the drone (gestures refused ``"not controller"``)."""
+        self.controller = None
+        self._hovered = False
+
+    def stop(self, source: str) -> Intent:
+        """The stop that always works: gesture control latched off, a ``stop`` intent out.
+
+        Works whether or not gestures were enabled; only :meth:`enable` turns them back on.
+        """
+        self.enabled = False
+        return Intent("stop", source, reason="stop: gesture control off")
+
+    # -- decisions -------------------------------------------------------------------------------
+
+    def on_decision(self, decision: dict, now: float, drone: DroneState | None) -> Intent | None:
+        """The intent ``decision`` earns, or None (and the refusal counted).
+
+        Parameters
+        ----------
+        decision : dict
+            As :func:`service.hub.decision_to_dict` makes it.
+        now : float
+            The caller's monotonic clock (seconds); dwell is measured on it.
+        drone : DroneState or None
+            The vehicle's latest state (None: no vehicle configured).
+        """
+        try:
+            user = decision["user"]
+            behaviour = decision["behaviour"]
+            confidence = float(decision["confidence"])
+        except (KeyError, TypeError, ValueError):
+            return self._refuse("malformed")
+        if not isinstance(user, str) or not isinstance(behaviour, str):
+            return self._refuse("malformed")
+        run = self._runs.get(user)
+        if run is None or run.behaviour != behaviour:
+            run = self._runs[user] = _Run(behaviour, now)
+        self._last_reason[user] = str(decision.get("reason") or "")
+
+        if not self.enabled:
+            return self._refuse("disabled")
+        if user != self.controller:
+            return self._refuse("not controller")
+        if behaviour == NO_GESTURE:
+            return self._refuse("no gesture")
+        if behaviour not in ACTION_OF_BEHAVIOUR:
+            return self._refuse("unknown behaviour")
+        if not confidence >= self.settings.min_confidence:  # NaN fails too
+            return self._refuse("low confidence")
+        held = now - run.since
+        if held < self.settings.dwell_s:
+            return self._refuse("dwell")
+        if run.acted:
+            return self._refuse("duplicate")
+        run.acted = True  # whatever the outcome below, this run has had its say
+        reason = f"{behaviour} (confidence {confidence:.2f}, held {held:.1f} s)"
+        return self._intent(ACTION_OF_BEHAVIOUR[behaviour], user, reason, drone)
+
+    def on_tick(
+        self, now: float, seconds_since_frame: dict[str, float], drone: DroneState | None
+    ) -> Intent | None:
+        """One ``hover`` when the controller's stream stalls or loses tracking mid-flight.
+
+        Parameters
+        ----------
+        now : float
+            The caller's monotonic clock (kept for symmetry with :meth:`on_decision`).
+        seconds_since_frame : dict of str to float
+            Per user, seconds since their last frame (a missing controller counts as stalled).
+        drone : DroneState or None
+        """
+        user = self.controller
+        if not self.enabled or user is None:
+            self._hovered = False
+            return None
+        silence = seconds_since_frame.get(user, math.inf)
+        if silence > self.settings.stall_s:
+            cause, why = "stalled", f"{user}'s stream stalled ({silence:.1f} s without a frame)"
+        elif self._last_reason.get(user) == TRACKING_LOST:
+            cause, why = "tracking lost", f"{user} is no longer tracked"
+        else:
+            self._hovered = False
+            return None
+        if self._hovered or drone is None or not drone.in_air:
+            return None
+        self._hovered = True
+        self.failsafes[cause] = self.failsafes.get(cause, 0) + 1
+        return Intent("hover", "safety", reason=why)
+
+    # -- intents -----------------------------------------------------------------------------------
+
+    def _intent(
+        self, action: str, user: str, reason: str, drone: DroneState | None
+    ) -> Intent | None:
+        s = self.settings
+        position = drone.position_ned if drone is not None else None
+        if action == "take_off":
+            if drone is not None and drone.in_air:
+                return self._refuse("already in the air")
+            if position is not None and math.hypot(*position[:2]) > s.geofence_radius_m:
+                return self._refuse("geofence")
+            height = min(s.takeoff_height_m, s.max_height_m)
+            return Intent("take_off", user, reason, height_m=height)
+        if action in ("land", "hover"):
+            return Intent(action, user, reason)
+        if drone is not None and not drone.in_air:
+            return self._refuse("not in the air")
+        if position is None or not all(math.isfinite(c) for c in position):
+            return self._refuse("no position")
+        if action == "summon":
+            target = self.summon_target(position)
+            return Intent("summon", user, reason, target_ned=target)
+        # circle: around here, so the whole circle must fit in the fence
+        if math.hypot(*position[:2]) + s.orbit_radius_m > s.geofence_radius_m:
+            return self._refuse("geofence")
+        if -position[2] > s.max_height_m:
+            return self._refuse("height")
+        return Intent("circle", user, reason, radius_m=s.orbit_radius_m)
+
+    def summon_target(self, drone_ned: tuple[float, float, float]) -> tuple[float, float, float]:
+        """Where a summoned drone at ``drone_ned`` stops: ``summon_stop_distance_m`` from the
+        user on the drone's side, at the drone's height (at most ``max_height_m``), inside
+        the geofence.
+
+        >>> gate = SafetyGate(SafetySettings(summon_stop_distance_m=2.0))
+        >>> gate.summon_target((10.0, 0.0, -3.0))
+        (2.0, 0.0, -3.0)
+        """
+        s = self.settings
+        un, ue, _ = s.user_position_ned
+        dn, de = drone_ned[0] - un, drone_ned[1] - ue
+        distance = math.hypot(dn, de)
+        if distance < 1e-6:  # right above the user: back off towards home
+            dn, de = -un, -ue
+            distance = math.hypot(dn, de)
+            if distance < 1e-6:
+                dn, de, distance = 1.0, 0.0, 1.0  # the user stands at home: north
+        north = un + s.summon_stop_distance_m * dn / distance
+        east = ue + s.summon_stop_distance_m * de / distance
+        from_home = math.hypot(north, east)
+        if from_home > s.geofence_radius_m:
+            north, east = (
+                north * s.geofence_radius_m / from_home,
+                east * s.geofence_radius_m / from_home,
+            )
+        down = max(drone_ned[2], -s.max_height_m)
+        return (north, east, down)
+
+    def _refuse(self, reason: str) -> Intent | None:
+        """Count a refusal; the None a gate returns."""
+        self._count(reason)
+        return None
+
+    def _count(self, reason: str) -> None:
+        self.counters[reason] = self.counters.get(reason, 0) + 1
+
+
+__all__ = ["ACTION_OF_BEHAVIOUR", "SafetyGate", "SafetySettings"]
