@@ -207,6 +207,18 @@ async def test_commands_without_a_vehicle_fail_and_do_not_crash() -> None:
         assert not lonely.state.connected
 
 
+async def test_a_denied_command_is_recorded_with_the_autopilot_result() -> None:
+    port = free_udp_port()
+    not_ready = SimSettings(base_port=port, speed=FAST, estimator_ready_s=600.0)
+    with running(not_ready):
+        async with Drone(f"udpin://0.0.0.0:{port}") as early:
+            assert await early.wait_connected(10)
+            record = await do(early, Intent("take_off", "alice"), timeout=10)
+            assert record.result.startswith("failed: arm: COMMAND_DENIED"), record
+            assert not early.state.armed
+            assert (await do(early, Intent("hover", "alice"))).result == "ok"  # still working
+
+
 async def test_link_loss_fails_the_action_and_the_drone_reconnects(
     drone: Drone, vehicle: Vehicle
 ) -> None:
@@ -234,3 +246,8 @@ async def test_intents_and_settings_are_checked() -> None:
         Intent("flip", "alice")
     with pytest.raises(ValueError, match="positive"):
         DroneSettings(takeoff_height_m=0.0)
+
+
+async def test_a_bad_url_is_an_error_at_start() -> None:
+    with pytest.raises(ConnectionError, match="CONNECTION_URL_INVALID"):
+        await Drone("bogus://nowhere").start()
