@@ -1,23 +1,43 @@
-"""``pantomime demo`` (``make demo``): the embedded default, no camera needed.
+"""``pantomime demo`` (``make demo``): the whole product on one machine, no camera.
 
-A scripted person mimes take-off, hover, circle, summon and land; the recogniser, trained
-on the synthetic behaviour library only (no human examples), follows the joint stream frame
-by frame and prints each decision as it happens. The exit code is 0 only if every mime was
-recognised, in order, with no other behaviour emitted.
+1. The simulator (``sim/``) starts a quadrotor on a free loopback UDP port.
+2. The service starts: Zenoh peer on a free loopback TCP port, REST on a free port, the
+   recogniser trained on the synthetic behaviour library (no human examples), the drone
+   adapter connected through MAVSDK, gesture control on.
+3. The scripted user takes control over REST (with the token, the documented way).
+4. A scripted person publishes joint frames over Zenoh at 30 frames/s, in real time,
+   miming take-off, hover, circle, summon and land, with noise, sway and idle pauses.
+5. The terminal shows each decision and each command as it happens. At the end: a summary
+   (each mime, what was recognised, the time from the mime's end to the command) and a PNG
+   of the flight path with the decisions marked.
 
-(The full demo, with the simulator, Zenoh and the service flying the drone, replaces this
-once those parts exist; the recogniser part stays the same.)
+The exit code is 0 only if the drone did what was mimed: every mime's command was issued in
+order and succeeded, it climbed, it came towards the user on summon, and it landed.
 """
 
 from __future__ import annotations
 
 import argparse
+import asyncio
+import json
+import secrets
+import socket
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
 
 from recogniser.behaviours import BEHAVIOURS, NO_GESTURE
-from recogniser.streaming import DecisionMaker
-from tracker.scripted_mime import scripted_session
+from tracker.scripted_mime import MimeSegment, scripted_session
 
+from . import keys
 from .library import SYNTHETIC, train
+from .payload import encode_frame
+
+USER = "demo"
+USER_POSITION_NED = (8.0, 0.0, 0.0)  # the person stands 8 m north of the take-off point
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -26,6 +46,41 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--mimes", default="take_off,hover,circle,summon,land", help="comma-separated mimes"
     )
+    parser.add_argument("--out", default="out/demo", help="folder for the flight plot")
+
+
+@dataclass
+class DemoLog:
+    """What happened, on the demo's wall clock (seconds from the first frame)."""
+
+    decisions: list[tuple[float, str, float]] = field(default_factory=list)
+    intents: list[tuple[float, str]] = field(default_factory=list)
+    track: list[tuple[float, float, float, float]] = field(default_factory=list)  # t, n, e, alt
+
+
+def _free_tcp_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _publish(endpoint: str, track, started: threading.Event, t0: list[float]) -> None:
+    """The scripted tracker: a Zenoh client publishing frames in real time."""
+    import zenoh
+
+    from .zenoh_bridge import make_config
+
+    with zenoh.open(make_config("peer", connect=[endpoint])) as session:
+        publisher = session.declare_publisher(keys.joints(USER))
+        time.sleep(0.5)  # let the peers meet before the first frame
+        t0.append(time.monotonic())
+        started.set()
+        for seq, (t, frame) in enumerate(zip(track.times, track.positions, strict=True)):
+            delay = t0[0] + (t - track.times[0]) - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            publisher.put(encode_frame(float(t), frame, seq))
+        publisher.undeclare()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -34,42 +89,181 @@ def run(args: argparse.Namespace) -> int:
     if unknown:
         print(f"pantomime demo: unknown mime(s) {unknown}; choose from {', '.join(BEHAVIOURS)}")
         return 2
+    return asyncio.run(_demo(mimes, args))
+
+
+async def _demo(mimes: tuple[str, ...], args: argparse.Namespace) -> int:
+    import httpx
+
+    from sim import SimSettings, running
+    from sim.testing import free_udp_port
+
+    from .main import serving
+    from .settings import ServiceSettings
+
     model, config = train(args.library)
     track, segments = scripted_session(mimes, random_state=args.seed)
-    print(
-        f"library: {args.library} ({', '.join(model.classes)}); person: scripted seed {args.seed}"
-    )
-    rate = track.frame_rate
-    print(f"streaming {track.n_frames} frames ({track.duration:.1f} s) at ~{rate:.0f} Hz\n")
-    stream = DecisionMaker(model, config, track.joint_names)
-    emitted: list[tuple[float, str, float]] = []
-    for number, segment in enumerate(segments, 1):
-        span = f"from {segment.start:.1f} s to {segment.end:.1f} s"
-        print(f"   [mime {number}: {segment.behaviour} {span}]")
-    print()
-    for time, frame in zip(track.times, track.positions, strict=True):
-        decision = stream.push(float(time), frame)
-        if decision is None or not decision.changed:
-            continue
-        print(f"{decision.time:7.2f} s  -> {decision.behaviour:<10} p={decision.confidence:.2f}")
-        if decision.behaviour != NO_GESTURE:
-            emitted.append((decision.time, decision.behaviour, decision.confidence))
-    print("\nsummary")
-    ok = len(emitted) == len(segments)
-    for index, segment in enumerate(segments):
-        got = emitted[index] if index < len(emitted) else None
-        if got is None:
-            print(f"  {segment.behaviour:<10} -> (nothing)")
-            ok = False
-            continue
-        hit = got[1] == segment.behaviour
-        ok &= hit
-        print(
-            f"  {segment.behaviour:<10} -> {got[1]:<10} p={got[2]:.2f}  "
-            f"{got[0] - segment.end:+.2f} s after the stroke ended  {'ok' if hit else 'WRONG'}"
+    token = secrets.token_urlsafe(16)
+    endpoint = f"tcp/127.0.0.1:{_free_tcp_port()}"
+    log = DemoLog()
+    print(f"recogniser: trained on the {args.library} library ({', '.join(model.classes)})")
+    with running(SimSettings(base_port=free_udp_port(), speed=1.0, seed=args.seed)) as sim:
+        settings = ServiceSettings(
+            port=0,
+            token=token,
+            drone_url=sim.connection_urls[0],
+            zenoh_listen=[endpoint],
+            gesture_control=True,
+            user_position_ned=USER_POSITION_NED,
         )
-    extra = emitted[len(segments) :]
-    for time, behaviour, _ in extra:
-        print(f"  unexpected {behaviour} at {time:.2f} s")
+        async with serving(settings, model=model, config=config) as (service, url):
+            print(f"service: REST {url}/docs, Zenoh {endpoint}, vehicle {settings.drone_url}")
+            assert service.drone is not None
+            if not await service.drone.wait_connected(30.0):
+                print("demo FAILED: the simulated vehicle never connected")
+                return 1
+            async with httpx.AsyncClient(base_url=url) as client:
+                reply = await client.post(
+                    "/control/take",
+                    json={"user": USER},
+                    headers={"Authorization": f"Bearer {token}"},
+                )
+                reply.raise_for_status()
+            print(f"user {USER!r} has control; gesture control on\n")
+            events = service.listen()
+            started, t0 = threading.Event(), list[float]()
+            publisher = threading.Thread(
+                target=_publish, args=(endpoint, track, started, t0), daemon=True
+            )
+            publisher.start()
+            await asyncio.get_running_loop().run_in_executor(None, started.wait, 10.0)
+            await _follow(service, events, publisher, t0[0], log)
+            landed = await _wait_landed(service, t0[0], log, timeout=40.0)
+    path = _plot(log, segments, Path(args.out))
+    ok = _summary(mimes, segments, log, service, landed)
+    print(f"\nflight plot: {path}")
     print("demo passed" if ok else "demo FAILED")
     return 0 if ok else 1
+
+
+async def _follow(service, events: asyncio.Queue, publisher: threading.Thread, t0, log) -> None:
+    """Print decisions and intents live while the person mimes; sample the flight path."""
+    next_sample = 0.0
+    while publisher.is_alive() or not events.empty():
+        try:
+            event = await asyncio.wait_for(events.get(), timeout=0.1)
+        except TimeoutError:
+            event = None
+        now = time.monotonic() - t0
+        if now >= next_sample:
+            _sample(service, now, log)
+            next_sample = now + 0.2
+        if event is None:
+            continue
+        if event["type"] == "decision" and event["changed"]:
+            behaviour = event["behaviour"]
+            print(f"{now:6.2f} s  recognised {behaviour:<10} p={event['confidence']:.2f}")
+            if behaviour != NO_GESTURE:
+                log.decisions.append((now, behaviour, event["confidence"]))
+        elif event["type"] == "intent":
+            print(f"{now:6.2f} s  drone      {event['action']:<10} ({event['reason']})")
+            log.intents.append((now, event["action"]))
+
+
+def _sample(service, now: float, log: DemoLog) -> None:
+    state = service.drone.state
+    if state.position_ned is not None:
+        north, east, down = state.position_ned
+        log.track.append((now, north, east, -down))
+
+
+async def _wait_landed(service, t0: float, log: DemoLog, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        state = service.drone.state
+        _sample(service, time.monotonic() - t0, log)
+        if log.intents and log.intents[-1][1] == "land" and not state.armed and not state.in_air:
+            return True
+        if not log.intents or log.intents[-1][1] != "land":
+            return False  # no land was commanded: nothing to wait for
+        await asyncio.sleep(0.2)
+    return False
+
+
+def _summary(mimes, segments: list[MimeSegment], log: DemoLog, service, landed: bool) -> bool:
+    print("\nsummary")
+    commands = service.drone.commands if service.drone is not None else []
+    results = [c for c in commands if c.intent.source == USER]
+    ok = [a for _, a in log.intents if a != "stop"] == list(mimes)
+    for index, segment in enumerate(segments):
+        intent = log.intents[index] if index < len(log.intents) else None
+        result = results[index].result if index < len(results) else "(not run)"
+        if intent is None:
+            print(f"  {segment.behaviour:<10} -> nothing was commanded")
+            continue
+        delay = intent[0] - segment.end
+        print(
+            f"  {segment.behaviour:<10} -> {intent[1]:<10} command {delay:+.2f} s after the "
+            f"mime ended; drone: {result}"
+        )
+    ok &= len(results) >= len(mimes) and all(r.result == "ok" for r in results[: len(mimes)])
+    heights = [alt for _, _, _, alt in log.track]
+    if "take_off" in mimes:
+        climbed = bool(heights) and max(heights) > 2.0
+        print(f"  climbed to {max(heights, default=0.0):.1f} m")
+        ok &= climbed
+    if "summon" in mimes:
+        ok &= _came_closer(log, segments)
+    if "land" in mimes:
+        print(f"  landed and disarmed: {'yes' if landed else 'NO'}")
+        ok &= landed
+    print(f"  service metrics: {json.dumps(service.metrics()['decision_to_intent_ms'])}")
+    return bool(ok)
+
+
+def _came_closer(log: DemoLog, segments: list[MimeSegment]) -> bool:
+    summon = next(s for s in segments if s.behaviour == "summon")
+    user = np.array(USER_POSITION_NED[:2])
+    before = [np.hypot(*(np.array((n, e)) - user)) for t, n, e, _ in log.track if t <= summon.end]
+    after = [np.hypot(*(np.array((n, e)) - user)) for t, n, e, _ in log.track if t > summon.end]
+    if not before or not after:
+        return False
+    print(f"  summon: distance to the user {before[-1]:.1f} m -> {min(after):.1f} m")
+    return min(after) < before[-1] - 1.0
+
+
+def _plot(log: DemoLog, segments: list[MimeSegment], folder: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "flight.png"
+    track = np.array(log.track) if log.track else np.zeros((0, 4))
+    figure, (top, side) = plt.subplots(1, 2, figsize=(11, 4.5))
+    top.plot(track[:, 2], track[:, 1], color="0.3", lw=1.2, label="flight path")
+    top.plot(USER_POSITION_NED[1], USER_POSITION_NED[0], "k*", ms=12, label="user")
+    for number, (t, action) in enumerate(log.intents):
+        if len(track):
+            i = min(int(np.searchsorted(track[:, 0], t)), len(track) - 1)
+            top.plot(track[i, 2], track[i, 1], "o", ms=7)
+            # Several commands can start at one spot (take-off, hover, circle): stagger labels.
+            offset = (6, 6 + 11 * number)
+            top.annotate(
+                action, (track[i, 2], track[i, 1]), textcoords="offset points", xytext=offset
+            )
+    top.set(xlabel="east (m)", ylabel="north (m)", title="top view", aspect="equal")
+    top.legend(loc="upper left", fontsize=8)
+    side.plot(track[:, 0], track[:, 3], color="0.3", lw=1.2)
+    for segment in segments:
+        side.axvspan(segment.start, segment.end, alpha=0.15)
+        side.text(segment.start, 0.2, segment.behaviour, rotation=90, fontsize=8)
+    for t, action in log.intents:
+        side.axvline(t, ls="--", lw=0.8, color="k")
+        side.text(t, side.get_ylim()[1] * 0.9, action, rotation=90, fontsize=8)
+    side.set(xlabel="time (s)", ylabel="height (m)", title="height; mimes shaded, commands dashed")
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return path

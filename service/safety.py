@@ -12,7 +12,7 @@ disabled           gesture control is off (the default; :meth:`SafetyGate.enable
 not controller     the decision is not from the user who took control
 no gesture         the behaviour is ``no_gesture``
 unknown behaviour  the behaviour names no action
-low confidence     ``confidence < min_confidence``
+low confidence     the run's peak ``confidence`` has not reached ``min_confidence``
 dwell              the behaviour has not yet been the decided one for ``dwell_s``
 duplicate          this run of the behaviour has already been acted on (one intent per run)
 already in the     take_off while flying
@@ -89,7 +89,7 @@ class SafetySettings:
     """
 
     min_confidence: float = 0.8
-    dwell_s: float = 0.5
+    dwell_s: float = 0.3
     stall_s: float = 1.0
     max_height_m: float = 10.0
     geofence_radius_m: float = 20.0
@@ -131,6 +131,9 @@ class _Run:
     behaviour: str
     since: float
     acted: bool = False
+    # The weighted vote peaks while the stroke is in the window and then decays; the run
+    # acts once it has been decided for dwell_s and was confident enough at some point.
+    peak_confidence: float = 0.0
 
 
 class SafetyGate:
@@ -236,7 +239,9 @@ class SafetyGate:
             return self._refuse("no gesture")
         if behaviour not in ACTION_OF_BEHAVIOUR:
             return self._refuse("unknown behaviour")
-        if not confidence >= self.settings.min_confidence:  # NaN fails too
+        if confidence >= run.peak_confidence:  # NaN never raises the peak
+            run.peak_confidence = confidence
+        if not run.peak_confidence >= self.settings.min_confidence:
             return self._refuse("low confidence")
         held = now - run.since
         if held < self.settings.dwell_s:

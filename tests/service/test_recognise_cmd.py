@@ -22,12 +22,6 @@ def test_recognise_reports_a_bad_file_without_a_traceback(tmp_path, capsys):
     assert "broken.csv" in err and "Traceback" not in err
 
 
-def test_demo_recognises_every_mime(capsys):
-    assert main(["demo"]) == 0
-    out = capsys.readouterr().out
-    assert out.count(" ok") == 5 and "demo passed" in out
-
-
 def test_demo_rejects_an_unknown_mime(capsys):
     assert main(["demo", "--mimes", "take_off,backflip"]) == 2
     assert "backflip" in capsys.readouterr().out

@@ -65,7 +65,8 @@ def on_ground(north: float = 0.0, east: float = 0.0) -> DroneState:
 
 
 def gate(**settings) -> SafetyGate:
-    """A gate with gesture control on and alice in control."""
+    """A gate with gesture control on and alice in control (dwell pinned at 0.5 s)."""
+    settings.setdefault("dwell_s", 0.5)
     g = SafetyGate(SafetySettings(gesture_control=True, **settings))
     g.take_control("alice")
     return g
@@ -325,3 +326,15 @@ def test_the_gate_is_pure() -> None:
         elif isinstance(node, ast.ImportFrom):
             imported.add((node.module or "").split(".")[0])
     assert imported <= {"__future__", "logging", "math", "dataclasses", "drone", ""}, imported
+
+
+def test_a_run_that_was_confident_at_its_peak_acts_after_the_dwell() -> None:
+    g = gate()
+    g.on_decision(decision("circle", confidence=0.93), 0.0, flying())  # peak as the stroke ends
+    assert (
+        g.on_decision(decision("circle", confidence=0.7), 0.3, flying()) is None
+    )  # dwell not over
+    intent = g.on_decision(
+        decision("circle", confidence=0.6), 0.6, flying()
+    )  # decayed, still decided
+    assert intent is not None and intent.action == "circle"

@@ -1,0 +1,195 @@
+"""REST for dashboards and operators (FastAPI; OpenAPI docs at ``/docs``).
+
+Read-only endpoints are open; endpoints that change anything (take control, enable gesture
+control, stop, land now) need ``Authorization: Bearer <token>`` with the configured token,
+and refuse every request when no token is configured. The app is built by
+:func:`create_app` around a running :class:`service.runtime.Service`, never at import.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import hmac
+import json
+from dataclasses import asdict
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, FastAPI, Header, HTTPException, Path, Query, Request
+from fastapi.responses import StreamingResponse
+from pydantic import BaseModel
+
+from .drone import Intent
+from .hub import decision_to_dict
+from .keys import check_user
+from .runtime import Service
+
+UserId = Annotated[str, Path(pattern=r"^[A-Za-z0-9_-]{1,64}$", description="tracked user id")]
+
+
+class TakeControl(BaseModel):
+    user: str
+
+
+class GestureControl(BaseModel):
+    enabled: bool
+
+
+def _service(request: Request) -> Service:
+    return request.app.state.service
+
+
+ServiceDep = Annotated[Service, Depends(_service)]
+
+
+def require_token(
+    service: ServiceDep, authorization: Annotated[str | None, Header()] = None
+) -> str:
+    expected = service.settings.token
+    if not expected:
+        raise HTTPException(503, "no control token is configured: control is disabled")
+    scheme, _, given = (authorization or "").partition(" ")
+    if scheme.lower() != "bearer" or not hmac.compare_digest(given.encode(), expected.encode()):
+        raise HTTPException(401, "missing or wrong bearer token", {"WWW-Authenticate": "Bearer"})
+    return "rest"
+
+
+Operator = Annotated[str, Depends(require_token)]
+
+read = APIRouter(tags=["read"])
+control = APIRouter(prefix="/control", tags=["control"])
+
+
+@read.get("/health")
+def health(service: ServiceDep) -> dict:
+    drone = service.drone
+    return {
+        "status": "ok",
+        "users": len(service.hub.users()),
+        "drone": "none" if drone is None else ("connected" if drone.state.connected else "lost"),
+    }
+
+
+@read.get("/metrics")
+def metrics(service: ServiceDep) -> dict:
+    return service.metrics()
+
+
+@read.get("/users")
+def users(service: ServiceDep) -> list[str]:
+    return service.hub.users()
+
+
+@read.get("/behaviour")
+def behaviour_overall(service: ServiceDep) -> dict:
+    """The controlling user's current behaviour, and every user's."""
+    everyone = {}
+    for user in service.hub.users():
+        decision = service.hub.current(user)
+        if decision is not None:
+            everyone[user] = decision_to_dict(user, decision)
+    controller = service.gate.controller
+    return {"controller": controller, "current": everyone.get(controller or ""), "users": everyone}
+
+
+@read.get("/behaviour/{user}")
+def behaviour_of(user: UserId, service: ServiceDep) -> dict:
+    decision = service.hub.current(user)
+    if decision is None:
+        raise HTTPException(404, f"no decision yet for user {user!r}")
+    return decision_to_dict(user, decision)
+
+
+@read.get("/history/{user}")
+def history(
+    user: UserId, service: ServiceDep, limit: Annotated[int, Query(ge=1, le=200)] = 50
+) -> list[dict]:
+    if user not in service.hub.users():
+        raise HTTPException(404, f"user {user!r} is not tracked")
+    return [decision_to_dict(user, d) for d in service.hub.history(user)[-limit:]]
+
+
+@read.get("/drone")
+def drone(service: ServiceDep) -> dict:
+    if service.drone is None:
+        raise HTTPException(404, "no vehicle is configured (drone_url is empty)")
+    return asdict(service.drone.state)
+
+
+@read.get("/commands")
+def commands(service: ServiceDep) -> dict:
+    """Intents the service decided on, and what the drone made of each."""
+    sent = [asdict(c) for c in service.drone.commands] if service.drone is not None else []
+    return {"intents": list(service.intents), "commands": sent}
+
+
+@read.get("/events")
+async def events(request: Request, service: ServiceDep) -> StreamingResponse:
+    """Server-sent events: every decision and intent, live, for dashboards."""
+    queue = service.listen()
+
+    async def stream():
+        try:
+            while not await request.is_disconnected():
+                try:
+                    event = await asyncio.wait_for(queue.get(), timeout=1.0)
+                except TimeoutError:
+                    yield ": keep-alive\n\n"
+                    continue
+                yield f"event: {event['type']}\ndata: {json.dumps(event, default=str)}\n\n"
+        finally:
+            service.unlisten(queue)
+
+    return StreamingResponse(stream(), media_type="text/event-stream")
+
+
+@control.get("")
+def control_state(service: ServiceDep) -> dict:
+    return {"gesture_control": service.gate.enabled, "controller": service.gate.controller}
+
+
+@control.post("/take")
+def take_control(body: TakeControl, service: ServiceDep, _: Operator) -> dict:
+    try:
+        check_user(body.user)
+    except ValueError as error:
+        raise HTTPException(422, str(error)) from None
+    service.gate.take_control(body.user)
+    return control_state(service)
+
+
+@control.post("/release")
+def release_control(service: ServiceDep, _: Operator) -> dict:
+    service.gate.release()
+    return control_state(service)
+
+
+@control.post("/gestures")
+def gesture_control(body: GestureControl, service: ServiceDep, _: Operator) -> dict:
+    service.gate.enable(body.enabled)
+    return control_state(service)
+
+
+@control.post("/stop")
+def stop(service: ServiceDep, source: Operator) -> dict:
+    """Stop: gesture control off and the drone holds where it is."""
+    return asdict(service.stop(source))
+
+
+@control.post("/land")
+def land_now(service: ServiceDep, source: Operator) -> dict:
+    service.gate.enable(False)
+    intent = Intent(action="land", source=source, reason="land now (REST)")
+    service.request(intent)
+    return asdict(intent)
+
+
+def create_app(service: Service) -> FastAPI:
+    app = FastAPI(
+        title="pantomime",
+        description="Fly a drone by miming its behaviour: current behaviours, drone, control.",
+        version="1",
+    )
+    app.state.service = service
+    app.include_router(read)
+    app.include_router(control)
+    return app

@@ -1,0 +1,89 @@
+"""``pantomime serve`` / ``python -m service``: run the service until interrupted.
+
+:func:`serving` is the piece tests and the demo use: the service and its REST server on the
+current asyncio loop, yielding the service and the server's base URL.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import sys
+from collections.abc import AsyncIterator
+
+import uvicorn
+
+from .api import create_app
+from .runtime import Service
+from .settings import ServiceSettings, load_settings
+
+
+@contextlib.asynccontextmanager
+async def serving(settings: ServiceSettings, **service_args) -> AsyncIterator[tuple[Service, str]]:
+    """Run the service and its REST server (``port = 0`` picks a free port)."""
+    async with Service(settings, **service_args) as service:
+        config = uvicorn.Config(
+            create_app(service), host=settings.host, port=settings.port, log_level="warning"
+        )
+        server = uvicorn.Server(config)
+        task = asyncio.create_task(server.serve())
+        while not server.started:
+            if task.done():
+                task.result()  # raises why the server could not start (port in use...)
+            await asyncio.sleep(0.02)
+        host, port = server.servers[0].sockets[0].getsockname()[:2]
+        try:
+            yield service, f"http://{host}:{port}"
+        finally:
+            server.should_exit = True
+            await task
+
+
+async def main(settings: ServiceSettings) -> None:
+    async with serving(settings) as (service, url):
+        drone = settings.drone_url or "no vehicle"
+        print(f"pantomime service: REST {url} (docs {url}/docs), drone {drone}", flush=True)
+        print(
+            f"gesture control {'ON' if service.gate.enabled else 'off'}; "
+            f"control token {'set' if settings.token else 'NOT set: control endpoints refuse'}",
+            flush=True,
+        )
+        await asyncio.Event().wait()
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--config", help="TOML settings file (environment PANTOMIME_* overrides)")
+    parser.add_argument("--host")
+    parser.add_argument("--port", type=int)
+    parser.add_argument("--drone-url", help="MAVSDK connection URL, or '' for no vehicle")
+    parser.add_argument("--zenoh-listen", action="append", help="e.g. tcp/127.0.0.1:7447")
+    parser.add_argument("--zenoh-connect", action="append")
+    parser.add_argument("--library", help="'synthetic' or a behaviour recording folder")
+
+
+def run(args: argparse.Namespace) -> int:
+    overrides = {
+        key: value
+        for key, value in {
+            "host": args.host,
+            "port": args.port,
+            "drone_url": args.drone_url,
+            "zenoh_listen": args.zenoh_listen,
+            "zenoh_connect": args.zenoh_connect,
+            "library": args.library,
+        }.items()
+        if value is not None
+    }
+    if overrides.get("drone_url") == "":
+        overrides["drone_url"] = None
+    try:
+        settings = load_settings(args.config, **overrides)
+    except (OSError, ValueError) as error:
+        print(f"pantomime serve: {error}", file=sys.stderr)
+        return 2
+    try:
+        asyncio.run(main(settings))
+    except KeyboardInterrupt:
+        pass
+    return 0

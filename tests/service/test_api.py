@@ -1,0 +1,154 @@
+"""REST over real HTTP (uvicorn on a free port) with joints arriving over real Zenoh."""
+
+import asyncio
+import json
+import socket
+
+import httpx
+import pytest
+
+zenoh = pytest.importorskip("zenoh")
+
+from recogniser.behaviours import synthetic_behaviours  # noqa: E402
+from recogniser.lean import LeanModel  # noqa: E402
+from recogniser.pipeline import fit_library  # noqa: E402
+from service import keys  # noqa: E402
+from service.main import serving  # noqa: E402
+from service.payload import encode_frame  # noqa: E402
+from service.settings import ServiceSettings  # noqa: E402
+from service.zenoh_bridge import make_config  # noqa: E402
+from tracker.scripted_mime import scripted_session  # noqa: E402
+
+TOKEN = "test-token-123"
+
+
+@pytest.fixture(scope="module")
+def model():
+    pipeline, config = fit_library(synthetic_behaviours(60, random_state=0))
+    return {"model": LeanModel.from_pipeline(pipeline), "config": config}
+
+
+def _endpoint() -> str:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return f"tcp/127.0.0.1:{s.getsockname()[1]}"
+
+
+def _settings(endpoint: str, **extra) -> ServiceSettings:
+    values = {"port": 0, "token": TOKEN, "drone_url": None, "zenoh_listen": [endpoint]}
+    return ServiceSettings(**{**values, **extra})
+
+
+async def _publish_mime(endpoint: str, user: str, behaviours=("take_off",)) -> int:
+    """Publish a scripted session (and one broken payload); return how many frames were sent."""
+    track, _ = scripted_session(behaviours, random_state=2)
+    block = zenoh.CongestionControl.BLOCK  # a test must not lose frames to its own burst
+
+    def publish():
+        with zenoh.open(make_config(connect=[endpoint])) as session:
+            import time
+
+            time.sleep(0.3)
+            for seq, (t, frame) in enumerate(zip(track.times, track.positions, strict=True)):
+                session.put(
+                    keys.joints(user), encode_frame(t, frame, seq), congestion_control=block
+                )
+            session.put(keys.joints(user), b"{broken", congestion_control=block)
+            time.sleep(0.3)
+
+    await asyncio.get_running_loop().run_in_executor(None, publish)
+    return track.n_frames + 1
+
+
+def test_read_endpoints_follow_the_joint_stream(model):
+    async def scenario():
+        endpoint = _endpoint()
+        async with serving(_settings(endpoint), **model) as (service, url):
+            async with httpx.AsyncClient(base_url=url) as http:
+                assert (await http.get("/health")).json()["drone"] == "none"
+                assert (await http.get("/users")).json() == []
+                assert (await http.get("/behaviour/alice")).status_code == 404
+                assert (await http.get("/behaviour/not a user")).status_code in (404, 422)
+                assert (await http.get("/drone")).status_code == 404
+                assert (await http.get("/history/alice")).status_code == 404
+                assert (await http.get("/history/alice", params={"limit": 0})).status_code == 422
+                openapi = (await http.get("/openapi.json")).json()
+                assert "/behaviour/{user}" in openapi["paths"]
+                sent = await _publish_mime(endpoint, "alice")
+                for _ in range(50):
+                    if service.hub.metrics.frames_in >= sent:
+                        break
+                    await asyncio.sleep(0.1)
+                assert (await http.get("/users")).json() == ["alice"]
+                current = (await http.get("/behaviour/alice")).json()
+                assert current["user"] == "alice" and "take_off" in current["probabilities"]
+                history = (await http.get("/history/alice", params={"limit": 200})).json()
+                assert any(d["behaviour"] == "take_off" for d in history)
+                metrics = (await http.get("/metrics")).json()
+                assert metrics["frames_in"] == sent and metrics["frames_dropped"] == 1
+                overall = (await http.get("/behaviour")).json()
+                assert set(overall["users"]) == {"alice"}
+
+    asyncio.run(scenario())
+
+
+def test_control_needs_the_token_and_refuses_bad_requests(model):
+    async def scenario():
+        async with serving(_settings(_endpoint()), **model) as (service, url):
+            async with httpx.AsyncClient(base_url=url) as http:
+                body = {"user": "alice"}
+                assert (await http.post("/control/take", json=body)).status_code == 401
+                wrong = {"Authorization": "Bearer nope-nope-nope"}
+                assert (
+                    await http.post("/control/take", json=body, headers=wrong)
+                ).status_code == 401
+                good = {"Authorization": f"Bearer {TOKEN}"}
+                reply = await http.post("/control/take", json=body, headers=good)
+                assert reply.status_code == 200 and reply.json()["controller"] == "alice"
+                bad_user = await http.post("/control/take", json={"user": "a/b*"}, headers=good)
+                assert bad_user.status_code == 422
+                broken = await http.post(
+                    "/control/take",
+                    content=b"{",
+                    headers={**good, "content-type": "application/json"},
+                )
+                assert broken.status_code == 422
+                enabled = await http.post("/control/gestures", json={"enabled": True}, headers=good)
+                assert enabled.json()["gesture_control"] is True
+                assert (await http.post("/control/stop")).status_code == 401
+                stopped = await http.post("/control/stop", headers=good)
+                assert stopped.status_code == 200 and stopped.json()["action"] == "stop"
+                assert (await http.get("/control")).json()["gesture_control"] is False
+                intents = (await http.get("/commands")).json()["intents"]
+                assert intents[-1]["action"] == "stop"
+            assert service.gate.enabled is False
+
+    asyncio.run(scenario())
+
+
+def test_without_a_configured_token_control_is_refused(model):
+    async def scenario():
+        async with serving(_settings(_endpoint(), token=None), **model) as (_, url):
+            async with httpx.AsyncClient(base_url=url) as http:
+                reply = await http.post("/control/stop", headers={"Authorization": "Bearer x"})
+                assert reply.status_code == 503
+
+    asyncio.run(scenario())
+
+
+def test_live_events_stream_decisions(model):
+    async def scenario():
+        endpoint = _endpoint()
+        async with serving(_settings(endpoint), **model) as (_, url):
+            async with httpx.AsyncClient(base_url=url, timeout=10) as http:
+                async with http.stream("GET", "/events") as stream:
+                    publisher = asyncio.create_task(_publish_mime(endpoint, "bob"))
+                    event = None
+                    async for line in stream.aiter_lines():
+                        if line.startswith("data: "):
+                            event = json.loads(line[6:])
+                            break
+                    await publisher
+        assert event is not None and event["type"] == "decision" and event["user"] == "bob"
+
+    asyncio.run(scenario())
