@@ -13,6 +13,11 @@ The seed names the criterion but does not define it (method.md 3.1). Ours:
 * Among qualifying candidates, the one with the most information wins: the differential
   entropy of its positions under a Gaussian, ``h = 0.5 log det(2 pi e (Cov + eps I))``, with
   ``eps`` regularising a still joint's near-singular covariance.
+* The stream narrows the gesture space further (against false commands on everyday motion,
+  ``docs/method-choices.md``): the raised hand must also be in front of the body
+  (``min_forward``, along the facing direction given by the shoulders' yaw) and not far to
+  the side (``max_lateral``), and with ``one_hand`` a window where two candidates are raised
+  has no winner: mimes are made with one hand, the other arm hanging down.
 * No qualifying candidate: no winner, and the window is "no gesture".
 """
 
@@ -61,6 +66,12 @@ def isolate_body_part(
     raise_height: float = 0.05,
     min_raised_fraction: float = 0.9,
     regularisation: float = 1e-4,
+    *,
+    min_forward: float = -np.inf,
+    yaw: float = 0.0,
+    one_hand: bool = False,
+    other_raised_fraction: float | None = None,
+    max_lateral: float = np.inf,
 ) -> BodyPart | None:
     """Pick the candidate joint carrying the gesture in a window, or None for no gesture.
 
@@ -79,10 +90,62 @@ def isolate_body_part(
         Fraction of the window's frames in which the candidate must be tracked and raised.
     regularisation : float
         Covariance regulariser for the entropy (m^2).
+    min_forward : float
+        Metres in front of the reference joint (along the body's facing direction, see
+        ``yaw``) a raised candidate must also be; ``-inf`` (default) switches this off.
+    yaw : float
+        The body's yaw (:func:`recogniser.normalise.body_yaw`), which fixes "in front".
+    max_lateral : float
+        Metres a raised candidate may be to either side of the reference joint (along the
+        shoulder line); ``inf`` (default) switches this off.
+    one_hand : bool
+        Mimes are one-handed: when more than one candidate is raised, nothing qualifies.
+    other_raised_fraction : float, optional
+        With ``one_hand``: the fraction of frames in which a second candidate must be raised
+        to count as raised (default ``min_raised_fraction``; lower is stricter).
+    """
+    return find_gesturing_part(
+        positions,
+        joint_names,
+        candidates,
+        raise_height,
+        min_raised_fraction,
+        regularisation,
+        min_forward=min_forward,
+        yaw=yaw,
+        one_hand=one_hand,
+        other_raised_fraction=other_raised_fraction,
+        max_lateral=max_lateral,
+    )[0]
+
+
+def find_gesturing_part(
+    positions: np.ndarray,
+    joint_names: Sequence[str],
+    candidates: Sequence[str] = HANDS,
+    raise_height: float = 0.05,
+    min_raised_fraction: float = 0.9,
+    regularisation: float = 1e-4,
+    *,
+    min_forward: float = -np.inf,
+    yaw: float = 0.0,
+    one_hand: bool = False,
+    other_raised_fraction: float | None = None,
+    max_lateral: float = np.inf,
+) -> tuple[BodyPart | None, str]:
+    """:func:`isolate_body_part` with the reason when there is no winner.
+
+    Reasons: ``"arms at rest"`` (no candidate raised), ``"outside gesture space"`` (raised
+    but not in front of the body), ``"both hands raised"`` (``one_hand`` and two raised).
     """
     index = {name: i for i, name in enumerate(joint_names)}
     reference = next((index[r] for r in REFERENCE_JOINTS if r in index), None)
     best: BodyPart | None = None
+    qualified = False  # some candidate is raised (before the forward test)
+    n_raised = 0  # candidates raised by the one-hand test's (possibly lower) fraction
+    other = min_raised_fraction if other_raised_fraction is None else other_raised_fraction
+    # Body-frame axes after undoing the yaw (rotate_about_vertical): x' = c x - s z, z' = s x + c z.
+    sin, cos = np.sin(yaw), np.cos(yaw)
     for name in candidates:
         if name not in index:
             continue
@@ -92,9 +155,22 @@ def isolate_body_part(
             raised = path[:, 1] >= raise_height  # NaN compares False: untracked is not raised
         else:
             raised = ~np.isnan(path[:, 1])
-        if raised.mean() < min_raised_fraction:
+        fraction = raised.mean()
+        n_raised += int(fraction >= min(other, min_raised_fraction))
+        if fraction < min_raised_fraction:
             continue
+        qualified = True
+        if reference is not None and (min_forward > -np.inf or max_lateral < np.inf):
+            forward = sin * path[:, 0] + cos * path[:, 2]
+            lateral = cos * path[:, 0] - sin * path[:, 2]
+            inside = raised & (forward >= min_forward) & (np.abs(lateral) <= max_lateral)
+            if inside.mean() < min_raised_fraction:
+                continue
         entropy = differential_entropy(path, regularisation)
         if best is None or entropy > best.entropy:
             best = BodyPart(name, path, entropy)
-    return best
+    if one_hand and qualified and n_raised > 1:
+        return None, "both hands raised"
+    if best is None:
+        return None, "outside gesture space" if qualified else "arms at rest"
+    return best, ""

@@ -76,8 +76,8 @@ class LeanModel:
             paths = paths - paths.mean(axis=1, keepdims=True)
         return np.einsum("ml,nld->nmd", self.components, paths).reshape(paths.shape[0], -1)
 
-    def posteriors(self, paths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Posteriors ``(n, C)`` and nearest-neighbour distances ``(n,)`` of paths ``(n, l, d)``."""
+    def _squared_distances(self, paths: np.ndarray) -> np.ndarray:
+        """Squared feature distances ``(n, N)`` from paths ``(n, l, d)`` to the library."""
         features = self.loadings(paths)
         # Squared distances by expansion: |a|^2 - 2 a.b + |b|^2, clipped at 0 for rounding.
         train = self.training_features
@@ -86,7 +86,11 @@ class LeanModel:
             - 2.0 * features @ train.T
             + (train**2).sum(axis=1)[None, :]
         )
-        np.maximum(squared, 0.0, out=squared)
+        return np.maximum(squared, 0.0, out=squared)
+
+    def posteriors(self, paths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Posteriors ``(n, C)`` and nearest-neighbour distances ``(n,)`` of paths ``(n, l, d)``."""
+        squared = self._squared_distances(paths)
         nearest = np.argpartition(squared, self.k - 1, axis=1)[:, : self.k]
         codes = self.training_codes[nearest]
         n_classes = len(self.classes)
@@ -95,3 +99,21 @@ class LeanModel:
         if self.log_likelihood is None:
             return votes, distance
         return compensated_posterior(votes, self.log_likelihood, self.log_prior), distance
+
+    def class_distances(self, paths: np.ndarray) -> np.ndarray:
+        """Distance ``(n, C)`` from each path to the nearest library member of each class.
+
+        Divided by :attr:`typical_distance` it says how good a member of each class a path
+        would be (1 = as close to the class as a typical library flight is to its nearest
+        neighbour); the stream's per-behaviour novelty test.
+        """
+        squared = self._squared_distances(paths)
+        return np.sqrt(
+            np.stack(
+                [
+                    squared[:, self.training_codes == c].min(axis=1)
+                    for c in range(len(self.classes))
+                ],
+                axis=1,
+            )
+        )

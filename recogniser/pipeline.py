@@ -47,9 +47,20 @@ class RecogniserConfig:
         ``enter_threshold`` weighted probability to switch to a behaviour and
         ``exit_threshold`` to leave it (hysteresis); ``dwell`` seconds a new candidate must
         persist before it is emitted; ``novelty_factor`` times the library's typical
-        nearest-neighbour distance beyond which a window is "like no behaviour" (aimless);
-        ``min_coverage`` fraction of the window that must be tracked; ``max_gap`` seconds
-        of tracking gap that resampling may bridge.
+        nearest-neighbour distance beyond which a window is "like no behaviour" (aimless):
+        the window's nearest flight *of its leading behaviour* must be nearer than that;
+        ``novelty_factors`` per-behaviour overrides (hover and summon, the behaviours
+        everyday motion triggered most, 3; circle, whose 1.5 s windows see part of a turn,
+        4.5); ``min_coverage`` fraction of the window that must be tracked; ``max_gap``
+        seconds of tracking gap that resampling may bridge; ``behaviour_dwell``
+        per-behaviour dwell overrides (hover: a hand held still 1 s, not a pause).
+    Gesture space and plausibility (against false commands on everyday motion; numbers in
+    ``docs/method-choices.md``)
+        ``min_forward`` metres the hand must be in front of the torso and ``max_lateral``
+        at most to either side of it (in ``min_raised_fraction`` of the window);
+        ``one_hand``: mimes are one-handed, a window where the other hand is raised in
+        ``other_raised_fraction`` of its frames is no gesture; ``max_speed`` m/s the hand may
+        not exceed over ``speed_baseline`` s (mimes are slow, throws and swats are not).
     """
 
     length: int = 32
@@ -72,6 +83,18 @@ class RecogniserConfig:
     novelty_factor: float = 4.0
     min_coverage: float = 0.8
     max_gap: float = 0.5
+    min_forward: float = 0.05
+    max_lateral: float = 0.5
+    one_hand: bool = True
+    other_raised_fraction: float = 0.2
+    max_speed: float = 1.5
+    speed_baseline: float = 0.2
+    novelty_factors: tuple[tuple[str, float], ...] = (
+        ("circle", 4.5),
+        ("hover", 3.0),
+        ("summon", 3.0),
+    )
+    behaviour_dwell: tuple[tuple[str, float], ...] = (("hover", 1.0),)
     extra: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:

@@ -7,13 +7,17 @@ Model (seed 3.5 and our additions, see ``docs/method-choices.md``):
    hand (:mod:`recogniser.isolation`), normalise it (:mod:`recogniser.normalise`), project
    and vote (:class:`recogniser.lean.LeanModel`). The window's observation is a probability
    vector over the behaviours **plus** ``no_gesture``; it is all ``no_gesture`` when the arms
-   are at rest, tracking is lost, or the path is unlike every behaviour (its nearest library
-   neighbour is more than ``novelty_factor`` typical distances away).
+   are at rest, tracking is lost, the hand is outside the gesture space (not in front of
+   the body, or both hands raised: mimes are one-handed), the hand moves faster than
+   ``max_speed`` (mimes are slow), or the path is unlike its leading behaviour (its nearest
+   library flight of that behaviour is more than ``novelty_factor`` typical distances away,
+   per behaviour: ``novelty_factors``).
 3. The last ``votes`` observations are combined with Hanning weights (seed figure 3.5): the
    middle of the recent past counts most, the oldest and newest least, so a single odd
    window neither starts nor ends a behaviour.
 4. Hysteresis and dwell: a behaviour becomes current when its weighted probability is at
-   least ``enter_threshold`` and it has led for ``dwell`` seconds; it stays current until its
+   least ``enter_threshold`` and it has led for ``dwell`` seconds (per behaviour:
+   ``behaviour_dwell``; hover needs a longer hold); it stays current until its
    probability falls below ``exit_threshold``, then the state is ``no_gesture``.
 
 The stream state lives here, outside the estimators (style rule 2).
@@ -28,11 +32,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .behaviours import NO_GESTURE
-from .isolation import REFERENCE_JOINTS, isolate_body_part
+from .isolation import REFERENCE_JOINTS, find_gesturing_part
 from .lean import LeanModel
-from .normalise import body_yaw
-from .pipeline import RecogniserConfig, prepare_hand_path
-from .resample import GapError
+from .normalise import body_yaw, normalise_path, rotate_about_vertical
+from .pipeline import RecogniserConfig
+from .resample import GapError, resample
 
 # Joints the stream keeps; others in incoming frames are ignored.
 _SHOULDERS = ("shoulder_left", "shoulder_right")
@@ -129,6 +133,21 @@ class DecisionMaker:
         self._pending_since = 0.0
         self._no_gesture = np.zeros(len(self.labels))
         self._no_gesture[-1] = 1.0
+        self._shoulders = (
+            (self.joint_names.index(_SHOULDERS[0]), self.joint_names.index(_SHOULDERS[1]))
+            if all(s in self.joint_names for s in _SHOULDERS)
+            else None
+        )
+        self._sample_dt = config.window / (config.length - 1)
+        self._speed_lag = min(
+            max(1, round(config.speed_baseline / self._sample_dt)), config.length - 1
+        )
+        factors = dict(config.novelty_factors)
+        self._novelty_limit = model.typical_distance * np.array(
+            [factors.get(c, config.novelty_factor) for c in model.classes], dtype=float
+        )
+        dwell = dict(config.behaviour_dwell)
+        self._dwell = {label: dwell.get(label, config.dwell) for label in self.labels}
         self.stats = StreamStats()
 
     @property
@@ -169,28 +188,46 @@ class DecisionMaker:
         times, positions = times[first:], positions[first:]
         if now - times[0] < config.min_coverage * config.window:
             return self._no_gesture, None, "warming up"
-        part = isolate_body_part(
+        yaw = 0.0
+        if self._shoulders is not None:
+            yaw = body_yaw(positions[:, self._shoulders[0]], positions[:, self._shoulders[1]])
+        part, reason = find_gesturing_part(
             positions,
             self.joint_names,
             config.candidates,
             config.raise_height,
             config.min_raised_fraction,
+            min_forward=config.min_forward,
+            yaw=yaw,
+            one_hand=config.one_hand,
+            other_raised_fraction=config.other_raised_fraction,
+            max_lateral=config.max_lateral,
         )
         if part is None:
             tracked = ~np.isnan(positions[..., 0]).any(axis=1)
-            reason = "tracking lost" if tracked.mean() < config.min_coverage else "arms at rest"
+            if tracked.mean() < config.min_coverage:
+                reason = "tracking lost"
             return self._no_gesture, None, reason
-        yaw = 0.0
-        if "shoulder_left" in self.joint_names and "shoulder_right" in self.joint_names:
-            left = self.joint_names.index("shoulder_left")
-            right = self.joint_names.index("shoulder_right")
-            yaw = body_yaw(positions[:, left], positions[:, right])
         try:
-            path = prepare_hand_path(times, part.path, yaw, config, now - config.window, now)
+            resampled = resample(
+                times,
+                rotate_about_vertical(part.path, yaw),
+                config.length,
+                now - config.window,
+                now,
+                max_gap=config.max_gap,
+            )
         except GapError:
             return self._no_gesture, part.joint, "tracking lost"
-        posterior, distance = self.model.posteriors(path[None])
-        if distance[0] > config.novelty_factor * self.model.typical_distance:
+        if self._speed_lag and config.max_speed < np.inf:
+            step = resampled[self._speed_lag :] - resampled[: -self._speed_lag]
+            speed = np.sqrt((step**2).sum(axis=1)).max() / (self._speed_lag * self._sample_dt)
+            if speed > config.max_speed:
+                return self._no_gesture, part.joint, "too fast"
+        path = normalise_path(resampled, config.human_scale_floor, config.origin)
+        posterior, _ = self.model.posteriors(path[None])
+        leader = int(np.argmax(posterior[0]))
+        if self.model.class_distances(path[None])[0, leader] > self._novelty_limit[leader]:
             return self._no_gesture, part.joint, "unlike any behaviour"
         return np.append(posterior[0], 0.0), part.joint, ""
 
@@ -211,7 +248,7 @@ class DecisionMaker:
         if leader != self._current and weighted[index[leader]] >= config.enter_threshold:
             if self._pending != leader:
                 self._pending, self._pending_since = leader, now
-            if now - self._pending_since >= config.dwell - 1e-9:
+            if now - self._pending_since >= self._dwell[leader] - 1e-9:
                 self._current, self._pending = leader, None
         else:
             self._pending = None

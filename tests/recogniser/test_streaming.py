@@ -80,3 +80,101 @@ def test_dwell_and_hysteresis_hold_back_a_single_odd_window(lean_model, fitted):
     stream._history.append(odd)
     decision = stream._decide(track.times[-1] + config.hop)
     assert decision.behaviour == NO_GESTURE
+
+
+def _with_hand_path(track, joint, path):
+    """The track with one hand moved to ``path`` (T, 3) relative to the torso."""
+    positions = np.array(track.positions)
+    torso = positions[:, JOINTS.index("torso")]
+    positions[:, JOINTS.index(joint)] = torso + path
+    return positions
+
+
+def _decide_all(stream, times, positions):
+    return [d for t, p in zip(times, positions, strict=True) if (d := stream.push(t, p))]
+
+
+def test_aimless_raised_motion_is_not_a_command(lean_model, fitted):
+    # A raised hand wandering aimlessly in front of the chest (fidgeting, gesturing while
+    # talking) for 20 s: random sinusoids of 0.4-1 Hz on every axis, one hand, not fast.
+    track, _ = scripted_session(behaviours=(), idle=(20.0, 20.0), random_state=7)
+    rng = np.random.default_rng(0)
+    t = track.times[:, None]
+    frequency = rng.uniform(0.4, 1.0, size=(3, 3))
+    phase = rng.uniform(0, 2 * np.pi, size=(3, 3))
+    wander = sum(0.05 * np.sin(2 * np.pi * frequency[i] * t + phase[i]) for i in range(3))
+    path = np.array([-0.15, 0.25, 0.3]) + wander
+    stream = DecisionMaker(lean_model, fitted[1], track.joint_names)
+    decisions = _decide_all(stream, track.times, _with_hand_path(track, "hand_right", path))
+    # Nearly every window is rejected as unlike its leading behaviour. Known limit
+    # (docs/method-choices.md): loopy horizontal wandering can still pass for a circle.
+    assert stream.stats.reasons["unlike any behaviour"] > 0.7 * stream.stats.windows
+    assert {b for _, b in _emitted(decisions)} <= {"circle"}
+
+
+def test_both_hands_raised_is_no_gesture(lean_model, fitted):
+    # A hover mime, but the other hand is raised too (goggles, clapping): mimes are one-handed.
+    track, _ = scripted_session(behaviours=("hover",), random_state=3)
+    positions = _with_hand_path(track, "hand_left", np.array([0.15, 0.25, 0.3]))
+    stream = DecisionMaker(lean_model, fitted[1], track.joint_names)
+    decisions = _decide_all(stream, track.times, positions)
+    assert _emitted(decisions) == []
+    assert stream.stats.reasons["both hands raised"] > 10
+
+
+def test_a_hand_raised_at_the_side_or_behind_is_outside_the_gesture_space(lean_model, fitted):
+    track, _ = scripted_session(behaviours=(), idle=(6.0, 6.0), random_state=8)
+    for still in ([-0.7, 0.25, 0.1], [-0.15, 0.25, -0.1]):  # arm out sideways; hand behind
+        stream = DecisionMaker(lean_model, fitted[1], track.joint_names)
+        decisions = _decide_all(
+            stream, track.times, _with_hand_path(track, "hand_right", np.array(still))
+        )
+        assert _emitted(decisions) == []
+        assert stream.stats.reasons["outside gesture space"] > 10
+
+
+def test_a_fast_swipe_is_too_fast_to_be_a_mime(lean_model, fitted):
+    # A summon-like stroke done at throwing speed: 0.6 m in 0.2 s, back and forth.
+    track, _ = scripted_session(behaviours=(), idle=(8.0, 8.0), random_state=9)
+    t = track.times - track.times[0]
+    forward = 0.35 + 0.3 * np.sin(2 * np.pi * t / 0.8)
+    path = np.column_stack([np.full_like(t, -0.15), np.full_like(t, 0.25), forward])
+    stream = DecisionMaker(lean_model, fitted[1], track.joint_names)
+    decisions = _decide_all(stream, track.times, _with_hand_path(track, "hand_right", path))
+    assert _emitted(decisions) == []
+    assert stream.stats.reasons["too fast"] > 10
+
+
+def test_a_brief_still_raised_hand_is_not_yet_hover(lean_model, fitted):
+    # The hand pauses raised for about 1.7 s (less than window + hover dwell): no hover yet.
+    config = fitted[1]
+    assert dict(config.behaviour_dwell)["hover"] > config.dwell
+    track, _ = scripted_session(behaviours=(), idle=(8.0, 8.0), random_state=10)
+    t = track.times - track.times[0]
+    raised = (t > 3.0) & (t < 4.7)
+    path = np.where(raised[:, None], [-0.15, 0.25, 0.3], [-0.22, -0.28, 0.05])
+    stream = DecisionMaker(lean_model, config, track.joint_names)
+    decisions = _decide_all(stream, track.times, _with_hand_path(track, "hand_right", path))
+    assert _emitted(decisions) == []
+
+
+def test_twenty_scripted_sessions_are_recognised_without_wrong_commands(lean_model, fitted):
+    recognised = wrong = total = 0
+    for seed in range(20):
+        track, segments = scripted_session(random_state=seed)
+        decisions, _ = run_stream(track, lean_model, fitted[1])
+        matched = set()
+        total += len(segments)
+        for time, behaviour in _emitted(decisions):
+            hit = [
+                i
+                for i, s in enumerate(segments)
+                if i not in matched and s.behaviour == behaviour and s.start < time < s.end + 2.0
+            ]
+            if hit:
+                matched.add(hit[0])
+            else:
+                wrong += 1
+        recognised += len(matched)
+    assert recognised >= 95 * total // 100
+    assert wrong == 0
