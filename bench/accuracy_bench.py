@@ -78,6 +78,6 @@ def measure(quick: bool = False) -> list[dict]:
 
 
 if __name__ == "__main__":
-    from bench.stream_bench import table
+    from bench import script
 
-    print(table(measure()))
+    raise SystemExit(script(measure, __doc__))

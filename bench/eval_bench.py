@@ -18,7 +18,6 @@ Run: ``python -m bench.eval_bench [--quick]`` (prints a markdown table).
 
 from __future__ import annotations
 
-import argparse
 import functools
 import time
 import warnings
@@ -258,16 +257,7 @@ def measure(quick: bool = False) -> list[dict]:
     return rows
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true")
-    args = parser.parse_args()
-    rows = measure(quick=args.quick)
-    print("| quantity | value | unit | command |\n|---|---|---|---|")
-    for r in rows:
-        print(f"| {r['quantity']} | {r['value']} | {r['unit']} | `{r['command']}` |")
-    return 0
-
-
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from bench import script
+
+    raise SystemExit(script(measure, __doc__))

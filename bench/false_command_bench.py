@@ -18,7 +18,6 @@ and seeds 0-9, under a minute).
 
 from __future__ import annotations
 
-import argparse
 import re
 from collections import Counter
 from pathlib import Path
@@ -157,15 +156,7 @@ def measure(quick: bool = False) -> list[dict]:
     return rows
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true")
-    args = parser.parse_args()
-    print("| quantity | value | unit | command |\n|---|---|---|---|")
-    for r in measure(quick=args.quick):
-        print(f"| {r['quantity']} | {r['value']} | {r['unit']} | `{r['command']}` |")
-    return 0
-
-
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from bench import script
+
+    raise SystemExit(script(measure, __doc__))

@@ -14,7 +14,14 @@ import platform
 import time
 from pathlib import Path
 
-MODULES = ("accuracy_bench", "stream_bench", "eval_bench", "sim_bench", "service_bench")
+MODULES = (
+    "accuracy_bench",
+    "stream_bench",
+    "false_command_bench",
+    "eval_bench",
+    "sim_bench",
+    "service_bench",
+)
 
 
 def main() -> int:

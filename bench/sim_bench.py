@@ -6,7 +6,6 @@ Run: ``python -m bench.sim_bench`` (``--quick`` flies the MAVSDK part at 4x inst
 
 from __future__ import annotations
 
-import argparse
 import asyncio
 import math
 import time
@@ -204,15 +203,7 @@ def measure(quick: bool = False) -> list[dict]:
     return rows
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true")
-    args = parser.parse_args()
-    print("| quantity | value | unit | command |\n|---|---|---|---|")
-    for r in measure(args.quick):
-        print(f"| {r['quantity']} | {r['value']} | {r['unit']} | `{r['command']}` |", flush=True)
-    return 0
-
-
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from bench import script
+
+    raise SystemExit(script(measure, __doc__))

@@ -93,11 +93,7 @@ def measure(quick: bool = False) -> list[dict]:
     ]
 
 
-def table(rows: list[dict]) -> str:
-    lines = ["| quantity | value | unit | command |", "|---|---|---|---|"]
-    lines += [f"| {r['quantity']} | {r['value']} | {r['unit']} | `{r['command']}` |" for r in rows]
-    return "\n".join(lines)
-
-
 if __name__ == "__main__":
-    print(table(measure()))
+    from bench import script
+
+    raise SystemExit(script(measure, __doc__))

@@ -32,7 +32,6 @@ from typing import Any
 
 import numpy as np
 
-from recogniser.behaviours import synthetic_behaviours
 from recogniser.evaluation import (
     EvaluationError,
     check_labels,
@@ -43,7 +42,7 @@ from recogniser.evaluation import (
 )
 from recogniser.pipeline import RecogniserConfig, make_classifier, prepare_flights, prepare_gesture
 from recogniser.track import JointTrack
-from service import reports
+from service import library, reports
 
 PROTOCOLS = ("holdout", "kfold", "loso", "robot-to-human")
 
@@ -258,14 +257,10 @@ def collection(
 
 
 def load_library(source: str, n_per_behaviour: int, seed: int) -> list[JointTrack]:
-    if source == "synthetic":
-        return synthetic_behaviours(n_per_behaviour, random_state=seed)
-    from tracker.recording import load_any
-
-    library = load_any(source)
-    if any(t.label is None for t in library):
-        raise EvaluationError(f"{source}: every flight of a behaviour library needs a label")
-    return library
+    try:
+        return library.load_library(source, n_per_behaviour, seed)
+    except (FileNotFoundError, ValueError) as error:
+        raise EvaluationError(str(error)) from error
 
 
 def stratified_holdout(y: np.ndarray, fraction: float, seed: int):

@@ -19,15 +19,21 @@ SYNTHETIC = "synthetic"
 def load_library(
     spec: str = SYNTHETIC, per_behaviour: int = 100, seed: int = 0
 ) -> list[JointTrack]:
-    """``"synthetic"`` (seeded) or the path of a recording folder of labelled flights."""
+    """``"synthetic"`` (seeded) or the path of recordings of labelled flights.
+
+    Raises FileNotFoundError for a path that does not exist and ValueError for a flight
+    without a label (a library must say which behaviour each flight is).
+    """
     if spec == SYNTHETIC:
         return synthetic_behaviours(per_behaviour, random_state=seed)
-    from tracker.recording import load_recordings
+    from tracker.recording import load_any
 
-    folder = Path(spec)
-    if not folder.is_dir():
-        raise FileNotFoundError(f"behaviour library {spec!r} is neither 'synthetic' nor a folder")
-    return load_recordings(folder)
+    if not Path(spec).exists():
+        raise FileNotFoundError(f"behaviour library {spec!r} is neither 'synthetic' nor a path")
+    library = load_any(spec)
+    if any(t.label is None for t in library):
+        raise ValueError(f"{spec}: every flight of a behaviour library needs a label")
+    return library
 
 
 def train(
