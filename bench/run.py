@@ -31,6 +31,9 @@ def main() -> int:
     args = parser.parse_args()
     here = Path(__file__).parent
     sections: dict[str, list[dict] | str] = {}
+    previous = here / "results.json"
+    if args.only and previous.exists():  # a partial run updates its sections, keeps the rest
+        sections = {k: v for k, v in json.loads(previous.read_text()).items() if k in MODULES}
     for name in MODULES:
         if args.only and name not in args.only:
             continue
@@ -56,7 +59,8 @@ def main() -> int:
         f"Written by `make bench` on {time.strftime('%Y-%m-%d')} ({machine}).",
         "",
     ]
-    for name, rows in sections.items():
+    for name in (m for m in MODULES if m in sections):
+        rows = sections[name]
         lines += [f"## {name}", ""]
         if isinstance(rows, str):
             lines += [rows, ""]

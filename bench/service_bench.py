@@ -90,7 +90,13 @@ async def _one_session(seed: int, model, config) -> tuple[list[float], list[floa
             thread.start()
             await asyncio.get_running_loop().run_in_executor(None, thread.join)
             await asyncio.sleep(3.0)  # the last command follows the last mime
-            commands = [c for c in service.drone.commands if c.intent.source == "bench"]
+            # A command is logged when it completes (a landing: once disarmed): wait for all.
+            asked = sum(1 for i in service.intents if i["source"] == "bench")
+            for _ in range(200):
+                commands = [c for c in service.drone.commands if c.intent.source == "bench"]
+                if len(commands) >= asked:
+                    break
+                await asyncio.sleep(0.1)
             internal = list(np.array(service.intent_latency_s) * 1e3)
     latencies = []
     for command in commands:

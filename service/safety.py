@@ -89,7 +89,7 @@ class SafetySettings:
     """
 
     min_confidence: float = 0.8
-    dwell_s: float = 0.3
+    dwell_s: float = 0.2
     stall_s: float = 1.0
     max_height_m: float = 10.0
     geofence_radius_m: float = 20.0

@@ -38,7 +38,7 @@ class ServiceSettings(BaseSettings):
     # Safety gates (docs/safety.md)
     gesture_control: bool = False
     min_confidence: float = Field(0.8, ge=0, le=1)
-    dwell_s: float = Field(0.3, ge=0)
+    dwell_s: float = Field(0.2, ge=0)
     stall_s: float = Field(1.0, gt=0)
     max_height_m: float = Field(10.0, gt=0)
     geofence_radius_m: float = Field(20.0, gt=0)

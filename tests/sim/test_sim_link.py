@@ -145,9 +145,9 @@ def test_offboard_stream_loss_over_the_link_holds(port, station):
         # Stop streaming: within the loss timeout the vehicle is back in Hold, in failsafe.
         heartbeat = station.wait("HEARTBEAT", 3.0, lambda m: m.custom_mode == (4 << 16 | 3 << 24))
         assert heartbeat.system_status == mavlink.MAV_STATE_CRITICAL
+        station.receive(1.0)  # the STATUSTEXT may follow the Hold heartbeat
         texts = [m.text for m in station.seen if m.get_type() == "STATUSTEXT"]
         assert any("offboard setpoints lost" in t for t in texts)
-        station.receive(1.0)
         assert math.hypot(*sim.vehicles[0].state.velocity) < 0.5
 
 
@@ -176,6 +176,7 @@ def test_flight_log_records_the_flight(port, station, tmp_path):
         station.receive(0.5)
         station.command(21)
         station.wait("HEARTBEAT", 20.0, lambda m: not m.base_mode & 128)
+        station.receive(0.5)  # the log samples at 10 Hz of sim time: let it record the disarm
     rows = read_flight_log(path)
     assert tuple(rows[0]) == COLUMNS
     times = [float(r["time_s"]) for r in rows]
