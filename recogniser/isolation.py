@@ -63,6 +63,20 @@ def isolate_body_part(
     positions: np.ndarray,
     joint_names: Sequence[str],
     candidates: Sequence[str] = HANDS,
+    **gates,
+) -> BodyPart | None:
+    """Pick the candidate joint carrying the gesture in a window, or None for no gesture.
+
+    The gates (``raise_height``, ``min_raised_fraction``, ``min_forward``, ...) are those of
+    :func:`find_gesturing_part`, which also says why there is no winner.
+    """
+    return find_gesturing_part(positions, joint_names, candidates, **gates)[0]
+
+
+def find_gesturing_part(
+    positions: np.ndarray,
+    joint_names: Sequence[str],
+    candidates: Sequence[str] = HANDS,
     raise_height: float = 0.05,
     min_raised_fraction: float = 0.9,
     regularisation: float = 1e-4,
@@ -72,8 +86,11 @@ def isolate_body_part(
     one_hand: bool = False,
     other_raised_fraction: float | None = None,
     max_lateral: float = np.inf,
-) -> BodyPart | None:
-    """Pick the candidate joint carrying the gesture in a window, or None for no gesture.
+) -> tuple[BodyPart | None, str]:
+    """The candidate joint carrying the gesture in a window, and why there is none if not.
+
+    Reasons: ``"arms at rest"`` (no candidate raised), ``"outside gesture space"`` (raised
+    but not in front of the body), ``"both hands raised"`` (``one_hand`` and two raised).
 
     Parameters
     ----------
@@ -103,40 +120,6 @@ def isolate_body_part(
     other_raised_fraction : float, optional
         With ``one_hand``: the fraction of frames in which a second candidate must be raised
         to count as raised (default ``min_raised_fraction``; lower is stricter).
-    """
-    return find_gesturing_part(
-        positions,
-        joint_names,
-        candidates,
-        raise_height,
-        min_raised_fraction,
-        regularisation,
-        min_forward=min_forward,
-        yaw=yaw,
-        one_hand=one_hand,
-        other_raised_fraction=other_raised_fraction,
-        max_lateral=max_lateral,
-    )[0]
-
-
-def find_gesturing_part(
-    positions: np.ndarray,
-    joint_names: Sequence[str],
-    candidates: Sequence[str] = HANDS,
-    raise_height: float = 0.05,
-    min_raised_fraction: float = 0.9,
-    regularisation: float = 1e-4,
-    *,
-    min_forward: float = -np.inf,
-    yaw: float = 0.0,
-    one_hand: bool = False,
-    other_raised_fraction: float | None = None,
-    max_lateral: float = np.inf,
-) -> tuple[BodyPart | None, str]:
-    """:func:`isolate_body_part` with the reason when there is no winner.
-
-    Reasons: ``"arms at rest"`` (no candidate raised), ``"outside gesture space"`` (raised
-    but not in front of the body), ``"both hands raised"`` (``one_hand`` and two raised).
     """
     index = {name: i for i, name in enumerate(joint_names)}
     reference = next((index[r] for r in REFERENCE_JOINTS if r in index), None)

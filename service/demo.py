@@ -233,13 +233,9 @@ def _came_closer(log: DemoLog, segments: list[MimeSegment]) -> bool:
 
 
 def _plot(log: DemoLog, segments: list[MimeSegment], folder: Path) -> Path:
-    import matplotlib
+    from .reports import pyplot, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / "flight.png"
+    plt = pyplot()
     track = np.array(log.track) if log.track else np.zeros((0, 4))
     figure, (top, side) = plt.subplots(1, 2, figsize=(11, 4.5))
     top.plot(track[:, 2], track[:, 1], color="0.3", lw=1.2, label="flight path")
@@ -263,7 +259,4 @@ def _plot(log: DemoLog, segments: list[MimeSegment], folder: Path) -> Path:
         side.axvline(t, ls="--", lw=0.8, color="k")
         side.text(t, side.get_ylim()[1] * 0.9, action, rotation=90, fontsize=8)
     side.set(xlabel="time (s)", ylabel="height (m)", title="height; mimes shaded, commands dashed")
-    figure.tight_layout()
-    figure.savefig(path, dpi=110)
-    plt.close(figure)
-    return path
+    return save_figure(figure, folder / "flight.png", dpi=110)

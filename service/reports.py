@@ -80,7 +80,8 @@ def summary_text(name: str, result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib's pyplot on the Agg backend (files only, no display needed)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -89,11 +90,21 @@ def _pyplot():
     return plt
 
 
+def save_figure(figure, path: str | Path, dpi: int = 100) -> Path:
+    """Lay out, write (creating the folder) and close a figure; return its path."""
+    figure.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=dpi)
+    pyplot().close(figure)
+    return path
+
+
 def save_confusion_png(
     path: str | Path, labels: Sequence[str], confusion: Sequence[Sequence[int]], title: str
 ) -> Path:
     """Write the confusion matrix as a PNG heat map with counts in the cells."""
-    plt = _pyplot()
+    plt = pyplot()
     matrix = np.asarray(confusion)
     size = max(4.0, 0.7 * len(labels) + 2.0)
     figure, axes = plt.subplots(figsize=(size + 1, size))
@@ -109,19 +120,14 @@ def save_confusion_png(
             colour = "white" if matrix[i, j] > threshold else "black"
             axes.text(j, i, str(matrix[i, j]), ha="center", va="center", color=colour)
     figure.colorbar(image, ax=axes)
-    figure.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
-    return path
+    return save_figure(figure, path)
 
 
 def save_separability_png(
     path: str | Path, panels: dict[str, list[dict[str, Any]]], title: str = "Seed figure 2.3"
 ) -> Path:
     """One panel per dataset: separability against effective dimensionality, every curve."""
-    plt = _pyplot()
+    plt = pyplot()
     figure, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4.5), squeeze=False)
     styles = {"proposed": "-", "traditional": "--"}
     for axis, (name, curves) in zip(axes[0], panels.items(), strict=True):
@@ -141,12 +147,7 @@ def save_separability_png(
         axis.grid(alpha=0.3)
     axes[0][-1].legend(fontsize=8, loc="lower right")
     figure.suptitle(title)
-    figure.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
-    return path
+    return save_figure(figure, path)
 
 
 def environment() -> dict[str, str]:
