@@ -86,7 +86,7 @@ def behaviour_overall(service: ServiceDep) -> dict:
     for user in service.hub.users():
         decision = service.hub.current(user)
         if decision is not None:
-            everyone[user] = decision_to_dict(user, decision)
+            everyone[user] = decision_to_dict(user, decision, service.hub.user_position(user))
     controller = service.gate.controller
     return {"controller": controller, "current": everyone.get(controller or ""), "users": everyone}
 
@@ -96,7 +96,7 @@ def behaviour_of(user: UserId, service: ServiceDep) -> dict:
     decision = service.hub.current(user)
     if decision is None:
         raise HTTPException(404, f"no decision yet for user {user!r}")
-    return decision_to_dict(user, decision)
+    return decision_to_dict(user, decision, service.hub.user_position(user))
 
 
 @read.get("/history/{user}")

@@ -37,7 +37,12 @@ from .library import SYNTHETIC, train
 from .payload import encode_frame
 
 USER = "demo"
-USER_POSITION_NED = (8.0, 0.0, 0.0)  # the person stands 8 m north of the take-off point
+# The person stands 8 m north of the take-off point. The scripted tracker says so in every
+# frame (``user_ned``), as a tracker with a surveyed camera would; the service is configured
+# with home as the user's position, so a summon that reaches the user proves the tracked
+# position was used.
+USER_POSITION_NED = (8.0, 0.0, 0.0)
+SUMMON_REACHED_M = 3.0  # the service stops 2 m short of the user; allow 1 m for the flight
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -79,7 +84,7 @@ def _publish(endpoint: str, track, started: threading.Event, t0: list[float]) ->
             delay = t0[0] + (t - track.times[0]) - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
-            publisher.put(encode_frame(float(t), frame, seq))
+            publisher.put(encode_frame(float(t), frame, seq, user_ned=USER_POSITION_NED))
         publisher.undeclare()
 
 
@@ -114,7 +119,6 @@ async def _demo(mimes: tuple[str, ...], args: argparse.Namespace) -> int:
             drone_url=sim.connection_urls[0],
             zenoh_listen=[endpoint],
             gesture_control=True,
-            user_position_ned=USER_POSITION_NED,
         )
         async with serving(settings, model=model, config=config) as (service, url):
             print(f"service: REST {url}/docs, Zenoh {endpoint}, vehicle {settings.drone_url}")
@@ -229,7 +233,8 @@ def _came_closer(log: DemoLog, segments: list[MimeSegment]) -> bool:
     if not before or not after:
         return False
     print(f"  summon: distance to the user {before[-1]:.1f} m -> {min(after):.1f} m")
-    return min(after) < before[-1] - 1.0
+    # It came closer, and to the tracked user: the configured position (home) is 8 m away.
+    return min(after) < before[-1] - 1.0 and min(after) < SUMMON_REACHED_M
 
 
 def _plot(log: DemoLog, segments: list[MimeSegment], folder: Path) -> Path:

@@ -4,6 +4,11 @@ The hub is what the Zenoh subscriber feeds. It never raises on bad input: malfor
 are counted as dropped (with the last reason kept for the health endpoint), late and
 duplicated frames as rejected by the user's stream. It is thread-safe because Zenoh calls
 back on its own threads.
+
+A tracker that knows where the person stands sends ``user_ned`` with its frames; the hub
+keeps the newest and offers it (:meth:`StreamHub.user_position`) while it is no older than
+:data:`USER_POSITION_MAX_AGE_S` on the tracker's clock, so a summon never flies towards
+where somebody stood a while ago.
 """
 
 from __future__ import annotations
@@ -21,6 +26,8 @@ from recogniser.streaming import Decision, DecisionMaker
 from .keys import check_user
 from .payload import PayloadError, decode_frame
 
+USER_POSITION_MAX_AGE_S = 1.0  # tracker seconds a reported user position stays current
+
 
 @dataclass
 class UserState:
@@ -28,6 +35,9 @@ class UserState:
     last_decision: Decision | None = None
     last_frame_wall: float = 0.0  # wall-clock time the last frame arrived (for stall detection)
     history: deque = field(default_factory=lambda: deque(maxlen=200))
+    last_frame_time: float = -float("inf")  # tracker clock
+    user_ned: tuple[float, float, float] | None = None  # newest position the tracker reported
+    user_ned_time: float = -float("inf")  # tracker clock
 
 
 @dataclass
@@ -69,6 +79,9 @@ class StreamHub:
                 state = UserState(DecisionMaker(self.model, self.config, JOINTS))
                 self._users[user] = state
             state.last_frame_wall = wallclock.monotonic()
+            state.last_frame_time = max(state.last_frame_time, frame.time)
+            if frame.user_ned is not None and frame.time >= state.user_ned_time:
+                state.user_ned, state.user_ned_time = frame.user_ned, frame.time
             decision = state.stream.push(frame.time, frame.positions)
             if decision is not None:
                 state.last_decision = decision
@@ -90,6 +103,16 @@ class StreamHub:
             state = self._users.get(user)
             return list(state.history) if state else []
 
+    def user_position(self, user: str) -> tuple[float, float, float] | None:
+        """Where the tracker last said ``user`` stands (NED from home), or None if it never
+        did or that was more than :data:`USER_POSITION_MAX_AGE_S` before their newest frame."""
+        with self._lock:
+            state = self._users.get(user)
+            if state is None or state.user_ned is None:
+                return None
+            age = state.last_frame_time - state.user_ned_time
+            return state.user_ned if age <= USER_POSITION_MAX_AGE_S else None
+
     def seconds_since_frame(self, user: str) -> float:
         """Wall seconds since the user's last frame (inf if never seen): stalled streams."""
         with self._lock:
@@ -101,8 +124,11 @@ class StreamHub:
             return sum(s.stream.stats.rejected_frames for s in self._users.values())
 
 
-def decision_to_dict(user: str, decision: Decision) -> dict:
-    """The JSON shape of a decision on Zenoh and REST."""
+def decision_to_dict(
+    user: str, decision: Decision, user_ned: tuple[float, float, float] | None = None
+) -> dict:
+    """The JSON shape of a decision on Zenoh and REST; ``user_ned`` is the tracked position
+    of the user (:meth:`StreamHub.user_position`), None when the tracker gives none."""
     return {
         "user": user,
         "behaviour": decision.behaviour,
@@ -114,4 +140,5 @@ def decision_to_dict(user: str, decision: Decision) -> dict:
         "changed": decision.changed,
         "joint": decision.joint,
         "reason": decision.reason,
+        "user_ned": list(user_ned) if user_ned is not None else None,
     }

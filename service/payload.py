@@ -14,6 +14,10 @@ negligible next to the recogniser. ``v`` makes a later binary version possible.
 * ``joints``: canonical joint names (:mod:`recogniser.joints`) to ``[x, y, z]`` metres in
   the canonical frame, or ``null`` when the joint is not tracked. Joints left out are not
   tracked either. Non-finite numbers are treated as untracked.
+* ``user_ned`` (optional): where the person stands, ``[north, east, down]`` metres from the
+  drone's home, for trackers that know their camera's pose in that frame (a surveyed camera,
+  a GNSS tag). A summon flies towards it instead of the configured position. Left out or
+  ``null``: unknown. It must be three finite numbers: a bad one is an error, not a guess.
 
 :func:`decode_frame` raises :class:`PayloadError` (with the reason) for anything else.
 """
@@ -41,9 +45,15 @@ class JointFrame:
     time: float
     positions: np.ndarray  # (len(JOINTS), 3), NaN where untracked
     seq: int | None = None
+    user_ned: tuple[float, float, float] | None = None
 
 
-def encode_frame(time: float, positions: np.ndarray, seq: int | None = None) -> bytes:
+def encode_frame(
+    time: float,
+    positions: np.ndarray,
+    seq: int | None = None,
+    user_ned: tuple[float, float, float] | None = None,
+) -> bytes:
     """Encode canonical-order positions ``(len(JOINTS), 3)`` (NaN = untracked) as JSON bytes."""
     joints = {
         name: (None if np.isnan(p).any() else [float(v) for v in p])
@@ -52,6 +62,8 @@ def encode_frame(time: float, positions: np.ndarray, seq: int | None = None) -> 
     message: dict = {"v": VERSION, "t": float(time), "joints": joints}
     if seq is not None:
         message["seq"] = int(seq)
+    if user_ned is not None:
+        message["user_ned"] = [float(c) for c in user_ned]
     return json.dumps(message, separators=(",", ":")).encode()
 
 
@@ -88,4 +100,22 @@ def decode_frame(payload: bytes | str) -> JointFrame:
             raise PayloadError(f"joint {name!r} must be [x, y, z] numbers or null, got {point!r}")
         positions[_INDEX[name]] = point
     positions[~np.isfinite(positions).all(axis=1)] = np.nan
-    return JointFrame(float(time), positions, seq)
+    return JointFrame(float(time), positions, seq, _user_ned(message.get("user_ned")))
+
+
+def _user_ned(value: object) -> tuple[float, float, float] | None:
+    if value is None:
+        return None
+    if (
+        not isinstance(value, list)
+        or len(value) != 3
+        or not all(
+            isinstance(c, int | float) and not isinstance(c, bool) and math.isfinite(c)
+            for c in value
+        )
+    ):
+        raise PayloadError(
+            f"'user_ned' must be [north, east, down] finite numbers or null, got {value!r}"
+        )
+    north, east, down = (float(c) for c in value)
+    return (north, east, down)

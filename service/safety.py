@@ -7,7 +7,8 @@ if it passes every gate, in this order; the first gate that says no is counted i
 =================  ==========================================================================
 reason             refused because
 =================  ==========================================================================
-malformed          the decision lacks ``user``, ``behaviour`` or a numeric ``confidence``
+malformed          the decision lacks ``user``, ``behaviour`` or a numeric ``confidence``,
+                   or has a ``user_ned`` that is not three finite numbers
 disabled           gesture control is off (the default; :meth:`SafetyGate.enable` turns it on)
 not controller     the decision is not from the user who took control
 no gesture         the behaviour is ``no_gesture``
@@ -20,6 +21,8 @@ air
 not in the air     summon or circle on the ground
 no position        summon or circle before the drone has reported its position
 geofence           the target (or the drone) is outside ``geofence_radius_m`` of home
+user outside       summon towards a tracked user position outside the geofence (more
+geofence           likely a tracking or calibration error than a person that far away)
 height             circle while above ``max_height_m``
 =================  ==========================================================================
 
@@ -82,10 +85,12 @@ class SafetySettings:
     takeoff_height_m, orbit_radius_m : float
         Take-off height and orbit radius of the intents.
     user_position_ned : tuple of float
-        Where the user stands, metres (north, east, down) from home.
+        Where the user stands, metres (north, east, down) from home, when the tracker does
+        not say (a decision's ``user_ned``, see :mod:`service.payload`).
     gesture_control : bool
         Whether gestures fly the drone from the start. Off by default: on everyday motion
-        the recogniser produces 2-3 false commands a minute, so a person must turn it on.
+        the recogniser still makes 0.02-0.4 false commands a minute, so a person must turn
+        it on.
     """
 
     min_confidence: float = 0.8
@@ -222,6 +227,7 @@ class SafetyGate:
             user = decision["user"]
             behaviour = decision["behaviour"]
             confidence = float(decision["confidence"])
+            tracked = _tracked_position(decision.get("user_ned"))
         except (KeyError, TypeError, ValueError):
             return self._refuse("malformed")
         if not isinstance(user, str) or not isinstance(behaviour, str):
@@ -250,7 +256,7 @@ class SafetyGate:
             return self._refuse("duplicate")
         run.acted = True  # whatever the outcome below, this run has had its say
         reason = f"{behaviour} (confidence {confidence:.2f}, held {held:.1f} s)"
-        return self._intent(ACTION_OF_BEHAVIOUR[behaviour], user, reason, drone)
+        return self._intent(ACTION_OF_BEHAVIOUR[behaviour], user, reason, drone, tracked)
 
     def on_tick(
         self, now: float, seconds_since_frame: dict[str, float], drone: DroneState | None
@@ -286,7 +292,12 @@ class SafetyGate:
     # -- intents -----------------------------------------------------------------------------------
 
     def _intent(
-        self, action: str, user: str, reason: str, drone: DroneState | None
+        self,
+        action: str,
+        user: str,
+        reason: str,
+        drone: DroneState | None,
+        tracked: tuple[float, float, float] | None = None,
     ) -> Intent | None:
         s = self.settings
         position = drone.position_ned if drone is not None else None
@@ -304,8 +315,12 @@ class SafetyGate:
         if position is None or not all(math.isfinite(c) for c in position):
             return self._refuse("no position")
         if action == "summon":
-            target = self.summon_target(position)
-            return Intent("summon", user, reason, target_ned=target)
+            if tracked is None:
+                return Intent("summon", user, reason, target_ned=self.summon_target(position))
+            if math.hypot(*tracked[:2]) > s.geofence_radius_m:
+                return self._refuse("user outside geofence")
+            target = self.summon_target(position, tracked)
+            return Intent("summon", user, f"{reason}, towards the tracked user", target_ned=target)
         # circle: around here, so the whole circle must fit in the fence
         if math.hypot(*position[:2]) + s.orbit_radius_m > s.geofence_radius_m:
             return self._refuse("geofence")
@@ -313,17 +328,21 @@ class SafetyGate:
             return self._refuse("height")
         return Intent("circle", user, reason, radius_m=s.orbit_radius_m)
 
-    def summon_target(self, drone_ned: tuple[float, float, float]) -> tuple[float, float, float]:
+    def summon_target(
+        self,
+        drone_ned: tuple[float, float, float],
+        user_ned: tuple[float, float, float] | None = None,
+    ) -> tuple[float, float, float]:
         """Where a summoned drone at ``drone_ned`` stops: ``summon_stop_distance_m`` from the
-        user on the drone's side, at the drone's height (at most ``max_height_m``), inside
-        the geofence.
+        user (at ``user_ned``, default the configured position) on the drone's side, at the
+        drone's height (at most ``max_height_m``), inside the geofence.
 
         >>> gate = SafetyGate(SafetySettings(summon_stop_distance_m=2.0))
         >>> gate.summon_target((10.0, 0.0, -3.0))
         (2.0, 0.0, -3.0)
         """
         s = self.settings
-        un, ue, _ = s.user_position_ned
+        un, ue, _ = s.user_position_ned if user_ned is None else user_ned
         dn, de = drone_ned[0] - un, drone_ned[1] - ue
         distance = math.hypot(dn, de)
         if distance < 1e-6:  # right above the user: back off towards home
@@ -349,6 +368,18 @@ class SafetyGate:
 
     def _count(self, reason: str) -> None:
         self.counters[reason] = self.counters.get(reason, 0) + 1
+
+
+def _tracked_position(value: object) -> tuple[float, float, float] | None:
+    """A decision's ``user_ned`` (None when absent); ValueError unless three finite numbers."""
+    if value is None:
+        return None
+    if not isinstance(value, list | tuple) or len(value) != 3:
+        raise ValueError(f"user_ned must be [north, east, down], got {value!r}")
+    north, east, down = (float(c) for c in value)
+    if not all(math.isfinite(c) for c in (north, east, down)):
+        raise ValueError(f"user_ned must be finite, got {value!r}")
+    return (north, east, down)
 
 
 __all__ = ["ACTION_OF_BEHAVIOUR", "SafetyGate", "SafetySettings"]

@@ -73,7 +73,7 @@ class ZenohBridge:
         decision = self.hub.ingest(user, sample.payload.to_bytes())
         if decision is None or self.session is None:
             return
-        message = decision_to_dict(user, decision)
+        message = decision_to_dict(user, decision, self.hub.user_position(user))
         self.session.put(keys.behaviour(user), json.dumps(message))
         if self.on_decision is not None:
             self.on_decision(user, message)
@@ -88,4 +88,7 @@ class ZenohBridge:
         for user in users:
             decision = self.hub.current(user)
             if decision is not None:
-                query.reply(keys.behaviour(user), json.dumps(decision_to_dict(user, decision)))
+                query.reply(
+                    keys.behaviour(user),
+                    json.dumps(decision_to_dict(user, decision, self.hub.user_position(user))),
+                )

@@ -34,6 +34,9 @@ def _endpoint() -> str:
         return f"tcp/127.0.0.1:{s.getsockname()[1]}"
 
 
+USER_NED = (6.0, -2.0, 0.0)
+
+
 def _settings(endpoint: str, **extra) -> ServiceSettings:
     values = {"port": 0, "token": TOKEN, "drone_url": None, "zenoh_listen": [endpoint]}
     return ServiceSettings(**{**values, **extra})
@@ -50,9 +53,8 @@ async def _publish_mime(endpoint: str, user: str, behaviours=("take_off",)) -> i
 
             time.sleep(0.3)
             for seq, (t, frame) in enumerate(zip(track.times, track.positions, strict=True)):
-                session.put(
-                    keys.joints(user), encode_frame(t, frame, seq), congestion_control=block
-                )
+                payload = encode_frame(t, frame, seq, user_ned=USER_NED)
+                session.put(keys.joints(user), payload, congestion_control=block)
             session.put(keys.joints(user), b"{broken", congestion_control=block)
             time.sleep(0.3)
 
@@ -82,6 +84,7 @@ def test_read_endpoints_follow_the_joint_stream(model):
                 assert (await http.get("/users")).json() == ["alice"]
                 current = (await http.get("/behaviour/alice")).json()
                 assert current["user"] == "alice" and "take_off" in current["probabilities"]
+                assert current["user_ned"] == list(USER_NED)  # where the tracker says alice is
                 history = (await http.get("/history/alice", params={"limit": 200})).json()
                 assert any(d["behaviour"] == "take_off" for d in history)
                 metrics = (await http.get("/metrics")).json()

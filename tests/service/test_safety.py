@@ -229,6 +229,27 @@ def test_summon_target_is_clamped_into_the_fence_and_below_the_ceiling() -> None
     assert g.summon_target((0.0, 0.0, -3.0)) == pytest.approx((2.0, 0.0, -3.0))
 
 
+def test_summon_flies_towards_the_tracked_user_when_the_tracker_says_where() -> None:
+    g = gate(summon_stop_distance_m=2.0, user_position_ned=(0.0, 0.0, 0.0))
+    drone = flying(north=2.0, east=10.0, height=3.0)
+    [(_, intent)] = hold(g, "summon", drone=drone, user_ned=[-4.0, 10.0, 0.0])
+    assert intent.target_ned == pytest.approx((-2.0, 10.0, -3.0))  # 2 m short, drone's side
+    assert intent.reason.endswith("towards the tracked user")
+    g = gate(summon_stop_distance_m=2.0, user_position_ned=(0.0, 0.0, 0.0))
+    [(_, intent)] = hold(g, "summon", drone=drone, user_ned=None)  # not tracked: configured
+    assert math.hypot(*intent.target_ned[:2]) == pytest.approx(2.0)  # type: ignore[index]
+
+
+def test_a_tracked_user_outside_the_fence_or_malformed_is_refused() -> None:
+    g = gate(geofence_radius_m=20.0)
+    assert hold(g, "summon", drone=flying(), user_ned=[25.0, 0.0, 0.0]) == []
+    assert g.counters == {"dwell": 3, "user outside geofence": 1}
+    for bad in ([1.0, 2.0], [1.0, float("nan"), 0.0], "north", [1.0, "x", 0.0]):
+        g = gate()
+        assert hold(g, "summon", drone=flying(), user_ned=bad) == []
+        assert g.counters == {"malformed": 4}
+
+
 def test_summon_and_circle_need_a_flying_drone_with_a_position() -> None:
     g = gate()
     assert hold(g, "summon", drone=on_ground()) == []

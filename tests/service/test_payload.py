@@ -1,0 +1,65 @@
+"""The joint-frame payload v1: round trip, and one clear error per kind of bad frame."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from recogniser.joints import JOINTS
+from service.payload import PayloadError, decode_frame, encode_frame
+
+
+def frame_positions(seed: int = 0) -> np.ndarray:
+    return np.random.default_rng(seed).normal(size=(len(JOINTS), 3))
+
+
+def test_a_frame_round_trips_with_untracked_joints_and_the_user_position() -> None:
+    positions = frame_positions()
+    positions[3] = np.nan
+    frame = decode_frame(encode_frame(12.5, positions, seq=7, user_ned=(8.0, -1.5, 0.0)))
+    assert frame.time == 12.5 and frame.seq == 7
+    np.testing.assert_array_equal(np.isnan(frame.positions), np.isnan(positions))
+    np.testing.assert_allclose(
+        frame.positions[~np.isnan(positions)], positions[~np.isnan(positions)]
+    )
+    assert frame.user_ned == (8.0, -1.5, 0.0)
+    assert "user_ned" not in json.loads(encode_frame(1.0, positions))
+
+
+def test_partial_and_non_finite_joints_are_untracked_not_zero() -> None:
+    message = {"v": 1, "t": 1.0, "joints": {"hand_right": [0.1, 0.2, 0.3], "head": None}}
+    frame = decode_frame(json.dumps(message))
+    assert np.isfinite(frame.positions).all(axis=1).sum() == 1
+    assert frame.positions[JOINTS.index("hand_right")].tolist() == [0.1, 0.2, 0.3]
+    assert frame.user_ned is None
+    # JSON has no NaN, but Python's json emits and reads it: a NaN coordinate is untracked.
+    frame = decode_frame('{"v": 1, "t": 1.0, "joints": {"torso": [NaN, 0, 0]}}')
+    assert np.isnan(frame.positions).all()
+
+
+@pytest.mark.parametrize(
+    ("payload", "says"),
+    [
+        (b"{not json", "not JSON"),
+        (b"\xff\xfe", "not JSON"),
+        ("[1, 2]", "JSON object"),
+        ('{"v": 2, "t": 0, "joints": {}}', "version 2"),
+        ('{"v": 1, "t": "now", "joints": {}}', "'t' must be a finite number"),
+        ('{"v": 1, "t": Infinity, "joints": {}}', "'t' must be a finite number"),
+        ('{"v": 1, "t": true, "joints": {}}', "'t' must be a finite number"),
+        ('{"v": 1, "t": 0, "seq": 1.5, "joints": {}}', "'seq' must be an integer"),
+        ('{"v": 1, "t": 0, "joints": []}', "'joints' must be an object"),
+        ('{"v": 1, "t": 0, "joints": {"tail": [0, 0, 0]}}', "unknown joint 'tail'"),
+        ('{"v": 1, "t": 0, "joints": {"head": [0, 0]}}', "joint 'head' must be [x, y, z]"),
+        ('{"v": 1, "t": 0, "joints": {"head": [0, "a", 0]}}', "joint 'head' must be"),
+        ('{"v": 1, "t": 0, "joints": {}, "user_ned": [1, 2]}', "'user_ned' must be"),
+        ('{"v": 1, "t": 0, "joints": {}, "user_ned": [1, NaN, 0]}', "'user_ned' must be"),
+        ('{"v": 1, "t": 0, "joints": {}, "user_ned": [1, true, 0]}', "'user_ned' must be"),
+    ],
+)
+def test_bad_payloads_raise_one_error_type_that_says_why(payload, says: str) -> None:
+    with pytest.raises(PayloadError, match=None) as error:
+        decode_frame(payload)
+    assert says in str(error.value)
