@@ -24,6 +24,8 @@ geofence           the target (or the drone) is outside ``geofence_radius_m`` of
 user outside       summon towards a tracked user position outside the geofence (more
 geofence           likely a tracking or calibration error than a person that far away)
 height             circle while above ``max_height_m``
+too close to the   circle whose orbit would pass nearer the user than
+user               ``summon_stop_distance_m`` (e.g. a circle right after a summon)
 =================  ==========================================================================
 
 A *run* is the span during which one user's decided behaviour stays the same; its clock is
@@ -81,7 +83,7 @@ class SafetySettings:
     geofence_radius_m : float
         Horizontal distance from home no target may exceed.
     summon_stop_distance_m : float
-        How far from the user a summoned drone stops.
+        How far from the user a summoned drone stops, and the closest an orbit may pass.
     takeoff_height_m, orbit_radius_m : float
         Take-off height and orbit radius of the intents.
     user_position_ned : tuple of float
@@ -326,6 +328,12 @@ class SafetyGate:
             return self._refuse("geofence")
         if -position[2] > s.max_height_m:
             return self._refuse("height")
+        # Take-off and land are vertical, summon's path ends summon_stop_distance_m short of
+        # the user on a line away from them; only an orbit can swing the drone closer.
+        user_ned = s.user_position_ned if tracked is None else tracked
+        clearance = math.dist(position[:2], user_ned[:2]) - s.orbit_radius_m
+        if clearance < s.summon_stop_distance_m:
+            return self._refuse("too close to the user")
         return Intent("circle", user, reason, radius_m=s.orbit_radius_m)
 
     def summon_target(

@@ -272,6 +272,22 @@ def test_circle_must_fit_in_the_fence_and_under_the_ceiling() -> None:
     assert intent.radius_m == 2.0
 
 
+def test_no_orbit_swings_the_drone_closer_to_the_user_than_a_summon_stops() -> None:
+    g = gate(orbit_radius_m=2.0, summon_stop_distance_m=2.0, user_position_ned=(8.0, 0.0, 0.0))
+    [(_, summon)] = hold(g, "summon", drone=flying(north=0.0))
+    hold(g, "no_gesture", start=3.0)
+    # Where the summon stopped, 2 m from the user: a 2 m orbit there would cross the user.
+    assert hold(g, "circle", drone=flying(*summon.target_ned[:2]), start=5.0) == []  # type: ignore[index,misc]
+    assert g.counters["too close to the user"] == 1
+    hold(g, "no_gesture", start=8.0)
+    [(_, circle)] = hold(g, "circle", drone=flying(north=4.0), start=10.0)  # 4 - 2 = 2 m clear
+    assert circle.action == "circle"
+    hold(g, "no_gesture", start=13.0)
+    far_from_config = flying(north=-8.0)  # 16 m from the configured user, 1 m from the tracked
+    assert hold(g, "circle", drone=far_from_config, start=15.0, user_ned=[-7.0, 0.0, 0.0]) == []
+    assert g.counters["too close to the user"] == 2
+
+
 def test_land_and_hover_always_pass_the_state_gates() -> None:
     g = gate()
     assert len(hold(g, "land", drone=on_ground())) == 1
