@@ -21,6 +21,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "eval": ("service.eval_cmd", "evaluate the recogniser on recorded gestures"),
     "reproduce": ("service.reproduce_cmd", "reproduce the thesis's chapter-2 tables"),
     "serve": ("service.main", "run the service: Zenoh in, REST and Zenoh out, drone control"),
+    "publish": ("tracker.cli", "be a tracker: publish recordings or a scripted mime on Zenoh"),
 }
 
 

@@ -32,9 +32,7 @@ import numpy as np
 from recogniser.behaviours import BEHAVIOURS, NO_GESTURE
 from tracker.scripted_mime import MimeSegment, scripted_session
 
-from . import keys
 from .library import SYNTHETIC, train
-from .payload import encode_frame
 
 USER = "demo"
 # The person stands 8 m north of the take-off point. The scripted tracker says so in every
@@ -70,22 +68,18 @@ def _free_tcp_port() -> int:
 
 
 def _publish(endpoint: str, track, started: threading.Event, t0: list[float]) -> None:
-    """The scripted tracker: a Zenoh client publishing frames in real time."""
+    """The scripted tracker: a Zenoh peer publishing frames in real time."""
     import zenoh
+
+    from tracker.publish import publish_tracks
 
     from .zenoh_bridge import make_config
 
     with zenoh.open(make_config("peer", connect=[endpoint])) as session:
-        publisher = session.declare_publisher(keys.joints(USER))
         time.sleep(0.5)  # let the peers meet before the first frame
         t0.append(time.monotonic())
         started.set()
-        for seq, (t, frame) in enumerate(zip(track.times, track.positions, strict=True)):
-            delay = t0[0] + (t - track.times[0]) - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
-            publisher.put(encode_frame(float(t), frame, seq, user_ned=USER_POSITION_NED))
-        publisher.undeclare()
+        publish_tracks(session, USER, [track], user_ned=USER_POSITION_NED, clock_origin=t0[0])
 
 
 def run(args: argparse.Namespace) -> int:

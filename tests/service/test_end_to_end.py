@@ -21,11 +21,11 @@ from recogniser.lean import LeanModel  # noqa: E402
 from recogniser.pipeline import fit_library  # noqa: E402
 from service import keys  # noqa: E402
 from service.main import serving  # noqa: E402
-from service.payload import encode_frame  # noqa: E402
 from service.settings import ServiceSettings  # noqa: E402
 from service.zenoh_bridge import make_config  # noqa: E402
 from sim import SimSettings, running  # noqa: E402
 from sim.testing import free_udp_port  # noqa: E402
+from tracker.publish import publish_tracks  # noqa: E402
 from tracker.scripted_mime import scripted_session  # noqa: E402
 
 TOKEN = "end-to-end-token"
@@ -41,12 +41,7 @@ def _publish_real_time(endpoint: str, user: str, track) -> None:
     """Publish like a tracker: in real time, stamped with the publisher's monotonic clock."""
     with zenoh.open(make_config(connect=[endpoint])) as session:
         time.sleep(0.3)
-        start = time.monotonic()
-        for t, frame in zip(track.times, track.positions, strict=True):
-            delay = start + (t - track.times[0]) - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
-            session.put(keys.joints(user), encode_frame(time.monotonic(), frame))
+        publish_tracks(session, user, [track])
 
 
 async def _until(predicate, seconds: float) -> bool:

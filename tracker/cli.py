@@ -1,0 +1,99 @@
+"""``pantomime publish``: be a tracker without a camera, replaying recordings or a scripted mime.
+
+Examples (a service running with ``pantomime serve --zenoh-listen tcp/127.0.0.1:7447``)::
+
+    pantomime publish --scripted take_off,hover,land --connect tcp/127.0.0.1:7447
+    pantomime publish my-gestures/ --user alice --speed 2 --connect tcp/127.0.0.1:7447
+    pantomime publish ../shared/data/MSRC12/P1_1_1_p19.csv --loop 3 --connect ...
+
+Errors (unreadable recordings, a vehicle track, bad options) are one line, exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def _user_ned(text: str) -> tuple[float, float, float]:
+    try:
+        north, east, down = (float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected NORTH,EAST,DOWN in metres from home (e.g. 8,0,0), got {text!r}"
+        ) from None
+    return north, east, down
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("path", nargs="?", help="a recording folder, recording CSV or dataset file")
+    source.add_argument(
+        "--scripted", metavar="MIMES", help="a scripted person miming e.g. take_off,hover,land"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the scripted person")
+    parser.add_argument("--user", default="alice", help="user id the frames are published as")
+    parser.add_argument("--connect", action="append", help="Zenoh endpoint, e.g. tcp/host:7447")
+    parser.add_argument("--mode", default="peer", choices=("peer", "client"))
+    parser.add_argument(
+        "--speed", type=float, default=1.0, help="wall-clock speed-up; 0 = as fast as possible"
+    )
+    parser.add_argument("--loop", type=int, default=1, help="replay everything this many times")
+    parser.add_argument(
+        "--user-ned", type=_user_ned, help="send the user's position NORTH,EAST,DOWN (m from home)"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from recogniser.track import RecordingError
+    from service import keys
+
+    try:
+        keys.check_user(args.user)
+        if args.loop < 1 or not (args.speed >= 0):
+            raise ValueError("--loop must be >= 1 and --speed >= 0")
+        tracks = _load(args)
+    except (RecordingError, FileNotFoundError, ValueError) as error:
+        print(f"pantomime publish: {error}", file=sys.stderr)
+        return 2
+    import zenoh
+
+    from service.zenoh_bridge import make_config
+
+    from .publish import canonical_frames, publish_tracks
+
+    try:
+        for track in tracks:
+            canonical_frames(track)  # refuse a vehicle track before anything is sent
+    except ValueError as error:
+        print(f"pantomime publish: {error}", file=sys.stderr)
+        return 2
+    seconds = sum(t.duration for t in tracks) * args.loop
+    print(
+        f"publishing {len(tracks)} recording(s) x {args.loop} as {args.user!r} on "
+        f"{keys.joints(args.user)} ({seconds:.1f} s of motion)"
+    )
+    with zenoh.open(make_config(args.mode, connect=args.connect)) as session:
+        sent = publish_tracks(session, args.user, tracks * args.loop, args.speed, args.user_ned)
+    print(f"sent {sent} frames")
+    return 0
+
+
+def _load(args: argparse.Namespace) -> list:
+    if args.scripted is not None:
+        from recogniser.behaviours import BEHAVIOURS
+
+        from .scripted_mime import scripted_session
+
+        mimes = [m.strip() for m in args.scripted.split(",") if m.strip()]
+        unknown = [m for m in mimes if m not in BEHAVIOURS]
+        if not mimes or unknown:
+            raise ValueError(f"--scripted takes mimes from {', '.join(BEHAVIOURS)}; got {mimes}")
+        track, _ = scripted_session(mimes, random_state=args.seed)
+        return [track]
+    from .recording import load_any
+
+    tracks = load_any(args.path)
+    if not tracks:
+        raise ValueError(f"no recordings found in {args.path}")
+    return tracks

@@ -1,0 +1,132 @@
+"""Replay joint tracks as a live tracker would: frames on ``pantomime/<user>/joints``.
+
+A tracker is anything that publishes joint frames (:mod:`service.payload`); this one reads
+them from recordings (any file :func:`tracker.recording.load_any` reads) or from the
+scripted miming person, so a running service can be tried, or load-tested, without a
+camera. The camera tracker will be another source feeding the same :class:`FramePacer`.
+
+Timing model: frames are sent at their recorded spacing divided by ``speed`` (wall clock),
+and stamped with the recorded spacing, continued from track to track, so that the
+recogniser sees the gesture at its true speed, the stamps keep increasing when several
+recordings or loops follow each other (the service rejects frames that go back in time),
+and ``speed > 1`` replays faster without making the gestures look faster.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from recogniser.joints import JOINTS
+from recogniser.track import JointTrack
+from service import keys
+from service.payload import encode_frame
+
+GAP_S = 1.0  # recorded seconds without frames between consecutive tracks (a person pausing)
+
+
+def canonical_frames(track: JointTrack) -> np.ndarray:
+    """The track's positions in canonical joint order ``(T, len(JOINTS), 3)``, NaN where a
+    joint is missing from the recording or untracked in a frame.
+
+    Raises ValueError for a track that has none of the canonical joints (a vehicle flight).
+    """
+    present = [j for j in JOINTS if track.has_joint(j)]
+    if not present:
+        raise ValueError(
+            f"{track.source or 'track'} has no person's joints (it has "
+            f"{', '.join(track.joint_names)}): only people are published as joint frames"
+        )
+    frames = np.full((track.n_frames, len(JOINTS), 3), np.nan)
+    for i, name in enumerate(JOINTS):
+        if track.has_joint(name):
+            frames[:, i] = track.joint(name)
+    return frames
+
+
+@dataclass(frozen=True)
+class PacedFrame:
+    """One frame to send: its stamp (tracker clock, s), positions and sequence number."""
+
+    stamp: float
+    positions: np.ndarray
+    seq: int
+
+
+def paced_frames(tracks: Iterable[JointTrack], gap_s: float = GAP_S) -> Iterator[PacedFrame]:
+    """The frames of ``tracks`` one after another, restamped to one increasing clock
+    starting at 0, with ``gap_s`` between tracks."""
+    base, seq = 0.0, 0
+    for track in tracks:
+        frames = canonical_frames(track)
+        offsets = track.times - track.times[0]
+        for offset, positions in zip(offsets, frames, strict=True):
+            yield PacedFrame(base + float(offset), positions, seq)
+            seq += 1
+        base += float(offsets[-1]) + gap_s if len(offsets) else 0.0
+
+
+class FramePacer:
+    """Hand frames to ``send`` at their stamps' pace on the wall clock, ``speed`` times
+    faster (``speed = 0``: as fast as possible).
+
+    ``clock`` and ``sleep`` are injectable so the pacing itself can be tested on real time
+    without a network.
+    """
+
+    def __init__(
+        self,
+        send: Callable[[PacedFrame], None],
+        speed: float = 1.0,
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ):
+        if not (speed >= 0 and np.isfinite(speed)):
+            raise ValueError(f"speed must be a finite number >= 0, got {speed}")
+        self.send, self.speed, self.clock, self.sleep = send, speed, clock, sleep
+        self.sent = 0
+
+    def run(self, frames: Iterable[PacedFrame]) -> int:
+        """Send every frame; return how many were sent."""
+        start = self.clock()
+        for frame in frames:
+            if self.speed > 0:
+                delay = start + frame.stamp / self.speed - self.clock()
+                if delay > 0:
+                    self.sleep(delay)
+            self.send(frame)
+            self.sent += 1
+        return self.sent
+
+
+def publish_tracks(
+    session,
+    user: str,
+    tracks: Iterable[JointTrack],
+    speed: float = 1.0,
+    user_ned: tuple[float, float, float] | None = None,
+    clock_origin: float | None = None,
+) -> int:
+    """Publish ``tracks`` on an open Zenoh ``session`` as ``user``; return frames sent.
+
+    Stamps are ``clock_origin`` (default: this process's monotonic clock at the start) plus
+    the paced stamp, so a replay started later than another one for the same user is not
+    rejected as late by the service.
+    """
+    publisher = session.declare_publisher(keys.joints(user))
+    origin = time.monotonic() if clock_origin is None else clock_origin
+
+    def send(frame: PacedFrame) -> None:
+        payload = encode_frame(origin + frame.stamp, frame.positions, frame.seq, user_ned)
+        publisher.put(payload)
+
+    try:
+        return FramePacer(send, speed).run(paced_frames(tracks))
+    finally:
+        publisher.undeclare()
+
+
+__all__ = ["FramePacer", "PacedFrame", "canonical_frames", "paced_frames", "publish_tracks"]
