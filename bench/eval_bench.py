@@ -6,7 +6,8 @@
   pipeline, aeon's DTW-1NN (full window) and MiniRocket. Median and p99, and ratios.
 * NATOPS (fixed 180/180 split): ours (stacked PCA + bias-compensated KNN on all 24
   dimensions, ``k``/``d`` by inner 3-fold CV on the training split; and the pantomime front
-  end, one isolated hand) against DTW-1NN and MiniRocket, accuracy and fit/predict time.
+  end, one isolated hand) against DTW-1NN and MiniRocket, accuracy and fit/predict time
+  (numba kernels compiled beforehand on a small slice, so a cold cache does not count).
 * False command rate: every MSRC-12 sequence and UTKinect take streamed through the
   decision maker trained on the synthetic robot behaviours; nobody there mimes a quadrotor,
   so every emitted behaviour is a false command. Minutes are *tracked* minutes (frame gaps
@@ -56,13 +57,32 @@ def _row(quantity: str, value, unit: str, command: str = COMMAND) -> dict:
     return {"quantity": quantity, "value": value, "unit": unit, "command": command}
 
 
-def _per_call(function, windows: np.ndarray) -> np.ndarray:
-    seconds = []
-    for window in windows:
+REPEATS = 5  # NATOPS fit/predict timings are medians over this many runs
+
+
+def _per_call(
+    functions: dict[str, tuple], windows: int, interleaved: bool
+) -> dict[str, np.ndarray]:
+    """Seconds per call of each ``name -> (function, inputs)`` on one window at a time.
+
+    Back to back (``interleaved=False``): all windows through one classifier, then the next;
+    its data and code stay in the CPU caches, as in a service busy with one model.
+    Interleaved: the classifiers take turns window by window, so each call finds the caches
+    filled by the others (as in a service that does other work between windows), and a slow
+    spell of the shared VM lands on all of them alike.
+    """
+    seconds: dict[str, list[float]] = {name: [] for name in functions}
+    turns = (
+        [(i, name) for i in range(windows) for name in functions]
+        if interleaved
+        else [(i, name) for name in functions for i in range(windows)]
+    )
+    for i, name in turns:
+        function, inputs = functions[name]
         start = time.perf_counter()
-        function(window[None])
-        seconds.append(time.perf_counter() - start)
-    return np.array(seconds)
+        function(inputs[i : i + 1])
+        seconds[name].append(time.perf_counter() - start)
+    return {name: np.array(s) for name, s in seconds.items()}
 
 
 def latency(quick: bool) -> list[dict]:
@@ -83,27 +103,28 @@ def latency(quick: bool) -> list[dict]:
         rocket = MiniRocketClassifier(random_state=0).fit(X, y)
         for model in (dtw, rocket):
             model.predict(windows[:1])  # compile numba kernels outside the timing
-        timings = {
-            "ours (lean, as streamed)": _per_call(lean.posteriors, paths),
-            "ours (scikit-learn pipeline)": _per_call(pipeline.predict, windows),
-            "DTW-1NN": _per_call(dtw.predict, windows),
-            "MiniRocket": _per_call(rocket.predict, windows),
+        classifiers = {
+            "ours (lean, as streamed)": (lean.posteriors, paths),
+            "ours (scikit-learn pipeline)": (pipeline.predict, windows),
+            "DTW-1NN": (dtw.predict, windows),
+            "MiniRocket": (rocket.predict, windows),
+        }
+        runs = {
+            mode: _per_call(classifiers, len(windows), interleaved=mode == "interleaved")
+            for mode in ("back to back", "interleaved")
         }
     rows = []
-    base = np.median(timings["ours (lean, as streamed)"])
-    for name, seconds in timings.items():
-        rows.append(_row(f"per-window latency, {name}, median", 1e6 * np.median(seconds), "us"))
-        rows.append(
-            _row(f"per-window latency, {name}, p99", 1e6 * np.quantile(seconds, 0.99), "us")
-        )
-        if not name.startswith("ours (lean"):
-            rows.append(
-                _row(
-                    f"latency ratio {name} / ours (lean), median",
-                    float(np.median(seconds) / base),
-                    "x",
+    for mode, timings in runs.items():
+        base = np.median(timings["ours (lean, as streamed)"])
+        for name, seconds in timings.items():
+            label = f"per-window latency ({mode}), {name}"
+            rows.append(_row(f"{label}, median", 1e6 * np.median(seconds), "us"))
+            rows.append(_row(f"{label}, p99", 1e6 * np.quantile(seconds, 0.99), "us"))
+            if not name.startswith("ours (lean"):
+                ratio = round(float(np.median(seconds) / base), 1)
+                rows.append(
+                    _row(f"latency ratio ({mode}) {name} / ours (lean), median", ratio, "x")
                 )
-            )
     rows.append(
         _row("latency windows (library 500 flights, l = 32, d = 3)", len(windows), "windows")
     )
@@ -158,16 +179,26 @@ def natops(quick: bool) -> list[dict]:
     for name, (make, train, test) in candidates.items():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            start = time.perf_counter()
-            model = make().fit(train, y_train)
-            fitted = time.perf_counter()
-            predicted = model.predict(test)
-            done = time.perf_counter()
+            # aeon compiles numba kernels per data shape on first use (10 s for MiniRocket on
+            # 24 channels, unless a cache from an earlier run exists): compile them on a
+            # small slice first, so the times are the method's, whatever the cache holds.
+            few = np.concatenate([np.flatnonzero(y_train == c)[:2] for c in np.unique(y_train)])
+            make().fit(train[few], y_train[few]).predict(test[:2])
+            fit_s, predict_s = [], []
+            for _ in range(REPEATS):  # the median of a few runs: one run is at the OS's mercy
+                start = time.perf_counter()
+                model = make().fit(train, y_train)
+                fitted = time.perf_counter()
+                predicted = model.predict(test)
+                fit_s.append(fitted - start)
+                predict_s.append(time.perf_counter() - fitted)
         rows.append(
             _row(f"NATOPS accuracy, {name}", 100 * float(np.mean(predicted == y_test)), "%")
         )
-        rows.append(_row(f"NATOPS fit time, {name}", fitted - start, "s"))
-        rows.append(_row(f"NATOPS predict time, {name}", done - fitted, "s"))
+        rows.append(_row(f"NATOPS fit time, {name} (median of {REPEATS})", np.median(fit_s), "s"))
+        rows.append(
+            _row(f"NATOPS predict time, {name} (median of {REPEATS})", np.median(predict_s), "s")
+        )
     rows.append(_row("NATOPS split", f"{len(y_train)}/{len(y_test)}", "train/test"))
     return rows
 
