@@ -21,7 +21,6 @@ import argparse
 import asyncio
 import json
 import secrets
-import socket
 import threading
 import time
 from dataclasses import dataclass, field
@@ -33,6 +32,7 @@ from recogniser.behaviours import BEHAVIOURS, NO_GESTURE
 from tracker.scripted_mime import MimeSegment, scripted_session
 
 from .library import SYNTHETIC, train
+from .testing import loopback_endpoint
 
 USER = "demo"
 # The person stands 8 m north of the take-off point. The scripted tracker says so in every
@@ -59,12 +59,6 @@ class DemoLog:
     decisions: list[tuple[float, str, float]] = field(default_factory=list)
     intents: list[tuple[float, str]] = field(default_factory=list)
     track: list[tuple[float, float, float, float]] = field(default_factory=list)  # t, n, e, alt
-
-
-def _free_tcp_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _publish(endpoint: str, track, started: threading.Event, t0: list[float]) -> None:
@@ -103,7 +97,7 @@ async def _demo(mimes: tuple[str, ...], args: argparse.Namespace) -> int:
     model, config = train(args.library)
     track, segments = scripted_session(mimes, random_state=args.seed)
     token = secrets.token_urlsafe(16)
-    endpoint = f"tcp/127.0.0.1:{_free_tcp_port()}"
+    endpoint = loopback_endpoint()
     log = DemoLog()
     print(f"recogniser: trained on the {args.library} library ({', '.join(model.classes)})")
     with running(SimSettings(base_port=free_udp_port(), speed=1.0, seed=args.seed)) as sim:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 
 
 def _user_ned(text: str) -> tuple[float, float, float]:
@@ -39,6 +40,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--speed", type=float, default=1.0, help="wall-clock speed-up; 0 = as fast as possible"
     )
     parser.add_argument("--loop", type=int, default=1, help="replay everything this many times")
+    parser.add_argument(
+        "--wait",
+        type=float,
+        default=30.0,
+        help="seconds to keep trying to reach --connect, then to wait for a subscriber",
+    )
     parser.add_argument(
         "--user-ned", type=_user_ned, help="send the user's position NORTH,EAST,DOWN (m from home)"
     )
@@ -73,10 +80,40 @@ def run(args: argparse.Namespace) -> int:
         f"publishing {len(tracks)} recording(s) x {args.loop} as {args.user!r} on "
         f"{keys.joints(args.user)} ({seconds:.1f} s of motion)"
     )
-    with zenoh.open(make_config(args.mode, connect=args.connect)) as session:
-        sent = publish_tracks(session, args.user, tracks * args.loop, args.speed, args.user_ned)
+    try:
+        session = _open(lambda: zenoh.open(make_config(args.mode, connect=args.connect)), args.wait)
+    except zenoh.ZError as error:
+        print(
+            f"pantomime publish: no Zenoh session after {args.wait:g} s: {error}", file=sys.stderr
+        )
+        return 2
+    with session:
+        sent = publish_tracks(
+            session,
+            args.user,
+            tracks * args.loop,
+            args.speed,
+            args.user_ned,
+            wait_for_subscriber_s=args.wait,
+        )
     print(f"sent {sent} frames")
     return 0
+
+
+def _open(open_session, wait_s: float):
+    """Open a session, retrying each second for ``wait_s``: a tracker is often started before
+    the router it connects to is listening (containers starting together, a service
+    restarting)."""
+    import zenoh
+
+    deadline = time.monotonic() + wait_s
+    while True:
+        try:
+            return open_session()
+        except zenoh.ZError:
+            if time.monotonic() >= deadline:
+                raise
+            time.sleep(1.0)
 
 
 def _load(args: argparse.Namespace) -> list:

@@ -109,14 +109,20 @@ def publish_tracks(
     speed: float = 1.0,
     user_ned: tuple[float, float, float] | None = None,
     clock_origin: float | None = None,
+    wait_for_subscriber_s: float = 0.0,
 ) -> int:
     """Publish ``tracks`` on an open Zenoh ``session`` as ``user``; return frames sent.
 
     Stamps are ``clock_origin`` (default: this process's monotonic clock at the start) plus
     the paced stamp, so a replay started later than another one for the same user is not
-    rejected as late by the service.
+    rejected as late by the service. With ``wait_for_subscriber_s``, the first frame waits
+    (that long at most) until a subscriber, e.g. the service, is known: Zenoh drops frames
+    put before the subscriber's declaration has reached this session.
     """
     publisher = session.declare_publisher(keys.joints(user))
+    deadline = time.monotonic() + wait_for_subscriber_s
+    while not publisher.matching_status.matching and time.monotonic() < deadline:
+        time.sleep(0.05)
     origin = time.monotonic() if clock_origin is None else clock_origin
 
     def send(frame: PacedFrame) -> None:

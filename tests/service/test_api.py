@@ -2,7 +2,6 @@
 
 import asyncio
 import json
-import socket
 
 import httpx
 import pytest
@@ -16,6 +15,7 @@ from service import keys  # noqa: E402
 from service.main import serving  # noqa: E402
 from service.payload import encode_frame  # noqa: E402
 from service.settings import ServiceSettings  # noqa: E402
+from service.testing import loopback_endpoint  # noqa: E402
 from service.zenoh_bridge import make_config  # noqa: E402
 from tracker.scripted_mime import scripted_session  # noqa: E402
 
@@ -26,12 +26,6 @@ TOKEN = "test-token-123"
 def model():
     pipeline, config = fit_library(synthetic_behaviours(60, random_state=0))
     return {"model": LeanModel.from_pipeline(pipeline), "config": config}
-
-
-def _endpoint() -> str:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return f"tcp/127.0.0.1:{s.getsockname()[1]}"
 
 
 USER_NED = (6.0, -2.0, 0.0)
@@ -64,7 +58,7 @@ async def _publish_mime(endpoint: str, user: str, behaviours=("take_off",)) -> i
 
 def test_read_endpoints_follow_the_joint_stream(model):
     async def scenario():
-        endpoint = _endpoint()
+        endpoint = loopback_endpoint()
         async with serving(_settings(endpoint), **model) as (service, url):
             async with httpx.AsyncClient(base_url=url) as http:
                 assert (await http.get("/health")).json()["drone"] == "none"
@@ -97,7 +91,7 @@ def test_read_endpoints_follow_the_joint_stream(model):
 
 def test_control_needs_the_token_and_refuses_bad_requests(model):
     async def scenario():
-        async with serving(_settings(_endpoint()), **model) as (service, url):
+        async with serving(_settings(loopback_endpoint()), **model) as (service, url):
             async with httpx.AsyncClient(base_url=url) as http:
                 body = {"user": "alice"}
                 assert (await http.post("/control/take", json=body)).status_code == 401
@@ -131,7 +125,7 @@ def test_control_needs_the_token_and_refuses_bad_requests(model):
 
 def test_without_a_configured_token_control_is_refused(model):
     async def scenario():
-        async with serving(_settings(_endpoint(), token=None), **model) as (_, url):
+        async with serving(_settings(loopback_endpoint(), token=None), **model) as (_, url):
             async with httpx.AsyncClient(base_url=url) as http:
                 reply = await http.post("/control/stop", headers={"Authorization": "Bearer x"})
                 assert reply.status_code == 503
@@ -141,7 +135,7 @@ def test_without_a_configured_token_control_is_refused(model):
 
 def test_live_events_stream_decisions(model):
     async def scenario():
-        endpoint = _endpoint()
+        endpoint = loopback_endpoint()
         async with serving(_settings(endpoint), **model) as (_, url):
             async with httpx.AsyncClient(base_url=url, timeout=10) as http:
                 async with http.stream("GET", "/events") as stream:

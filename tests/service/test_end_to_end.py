@@ -6,7 +6,6 @@ publishes in real time, as a tracker would.
 """
 
 import asyncio
-import socket
 import threading
 import time
 
@@ -22,6 +21,7 @@ from recogniser.pipeline import fit_library  # noqa: E402
 from service import keys  # noqa: E402
 from service.main import serving  # noqa: E402
 from service.settings import ServiceSettings  # noqa: E402
+from service.testing import loopback_endpoint, poll_until_async  # noqa: E402
 from service.zenoh_bridge import make_config  # noqa: E402
 from sim import SimSettings, running  # noqa: E402
 from sim.testing import free_udp_port  # noqa: E402
@@ -31,12 +31,6 @@ from tracker.scripted_mime import scripted_session  # noqa: E402
 TOKEN = "end-to-end-token"
 
 
-def _endpoint() -> str:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return f"tcp/127.0.0.1:{s.getsockname()[1]}"
-
-
 def _publish_real_time(endpoint: str, user: str, track) -> None:
     """Publish like a tracker: in real time, stamped with the publisher's monotonic clock."""
     with zenoh.open(make_config(connect=[endpoint])) as session:
@@ -44,19 +38,10 @@ def _publish_real_time(endpoint: str, user: str, track) -> None:
         publish_tracks(session, user, [track])
 
 
-async def _until(predicate, seconds: float) -> bool:
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        await asyncio.sleep(0.1)
-    return False
-
-
 def test_a_mimed_take_off_flies_the_vehicle_and_the_gates_hold(tmp_path):
     pipeline, config = fit_library(synthetic_behaviours(60, random_state=0))
     model = LeanModel.from_pipeline(pipeline)
-    endpoint = _endpoint()
+    endpoint = loopback_endpoint()
     take_off, _ = scripted_session(("take_off",), idle=(1.0, 1.5), random_state=2)
     land, _ = scripted_session(("land",), idle=(1.0, 1.5), random_state=3)
 
@@ -92,20 +77,21 @@ def test_a_mimed_take_off_flies_the_vehicle_and_the_gates_hold(tmp_path):
                         None, _publish_real_time, endpoint, "alice", take_off
                     )
                     await loop.run_in_executor(None, bob.join)
-                    assert await _until(
+                    assert await poll_until_async(
                         lambda: (service.drone.state.relative_altitude_m or 0) > 2.5, 15
                     )
 
                     def took_off():
                         return any(c.intent.action == "take_off" for c in service.drone.commands)
 
-                    assert await _until(took_off, 15)  # the climb has finished and is logged
+                    # The climb has finished and is logged.
+                    assert await poll_until_async(took_off, 15)
                     assert service.gate.counters.get("not controller", 0) > 0
                     assert [i["action"] for i in service.intents if i["source"] == "alice"] == [
                         "take_off"
                     ]
                     # Alice's stream stops while the drone flies: the stall gate holds it.
-                    assert await _until(
+                    assert await poll_until_async(
                         lambda: any(
                             i["action"] == "hover" and i["source"] == "safety"
                             for i in service.intents
@@ -116,7 +102,9 @@ def test_a_mimed_take_off_flies_the_vehicle_and_the_gates_hold(tmp_path):
                     with zenoh.open(make_config(connect=[endpoint])) as operator:
                         time.sleep(0.3)
                         operator.put(keys.STOP, b"")
-                        assert await _until(lambda: service.intents[-1]["action"] == "stop", 5)
+                        assert await poll_until_async(
+                            lambda: service.intents[-1]["action"] == "stop", 5
+                        )
                     assert service.gate.enabled is False
                     # Land now over REST; the log shows every command and its result.
                     await http.post("/control/land", headers=auth)
@@ -125,7 +113,7 @@ def test_a_mimed_take_off_flies_the_vehicle_and_the_gates_hold(tmp_path):
                         commands = service.drone.commands
                         return bool(commands) and commands[-1].intent.action == "land"
 
-                    assert await _until(landed, 30)
+                    assert await poll_until_async(landed, 30)
                     assert not service.drone.state.armed
                     commands = (await http.get("/commands")).json()["commands"]
                     results = {c["intent"]["action"]: c["result"] for c in commands}

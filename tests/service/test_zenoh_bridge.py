@@ -1,7 +1,6 @@
 """Joints in over a real Zenoh session on loopback, decisions out, current behaviour queried."""
 
 import json
-import socket
 import threading
 import time
 
@@ -16,14 +15,9 @@ from recogniser.pipeline import fit_library  # noqa: E402
 from service import keys  # noqa: E402
 from service.hub import StreamHub  # noqa: E402
 from service.payload import encode_frame  # noqa: E402
+from service.testing import loopback_endpoint, poll_until  # noqa: E402
 from service.zenoh_bridge import ZenohBridge, make_config  # noqa: E402
 from tracker.scripted_mime import scripted_session  # noqa: E402
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture(scope="module")
@@ -32,18 +26,8 @@ def model():
     return LeanModel.from_pipeline(pipeline), config
 
 
-def _wait(predicate, seconds=10.0):
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.02)
-    return False
-
-
 def test_published_joints_become_published_and_queryable_behaviours(model):
-    port = _free_port()
-    endpoint = f"tcp/127.0.0.1:{port}"
+    endpoint = loopback_endpoint()
     hub = StreamHub(*model)
     stops = []
     received: list[dict] = []
@@ -65,8 +49,8 @@ def test_published_joints_become_published_and_queryable_behaviours(model):
             publisher.put(b"{not json")
             tracker.put("pantomime/bad user/joints", b"{}")
             publisher.put(encode_frame(track.times[-1] + 1, np.full((11, 3), np.nan)))
-            assert _wait(lambda: hub.metrics.frames_in >= track.n_frames + 2)
-            assert _wait(lambda: any(m["behaviour"] == "take_off" for m in received))
+            assert poll_until(lambda: hub.metrics.frames_in >= track.n_frames + 2)
+            assert poll_until(lambda: any(m["behaviour"] == "take_off" for m in received))
             tracker.put(keys.STOP, b"")
             replies = list(tracker.get(keys.ALL_BEHAVIOURS, timeout=5.0))
             subscriber.undeclare()
@@ -79,4 +63,4 @@ def test_published_joints_become_published_and_queryable_behaviours(model):
     assert set(message["probabilities"]) >= {"take_off", "no_gesture"}
     answers = [json.loads(r.ok.payload.to_bytes()) for r in replies if r.ok is not None]
     assert [a["user"] for a in answers] == ["alice"]
-    assert _wait(lambda: len(stops) == 1, 5.0)
+    assert poll_until(lambda: len(stops) == 1, 5.0)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import socket
 import subprocess
 import sys
 import time
@@ -13,6 +12,7 @@ import pytest
 from recogniser.behaviours import synthetic_behaviours
 from recogniser.joints import JOINTS, VEHICLE
 from recogniser.track import JointTrack
+from service.testing import loopback_endpoint, poll_until
 from tracker.publish import FramePacer, PacedFrame, canonical_frames, paced_frames
 from tracker.recording import save_recordings
 from tracker.scripted_mime import scripted_session
@@ -88,12 +88,6 @@ def test_the_pacer_refuses_a_bad_speed_and_speed_zero_never_sleeps() -> None:
 zenoh = pytest.importorskip("zenoh")
 
 
-def _endpoint() -> str:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return f"tcp/127.0.0.1:{s.getsockname()[1]}"
-
-
 @pytest.fixture(scope="module")
 def model():
     from recogniser.lean import LeanModel
@@ -103,28 +97,19 @@ def model():
     return LeanModel.from_pipeline(pipeline), config
 
 
-def _until(predicate, seconds: float = 20.0) -> bool:
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.05)
-    return False
-
-
 def test_published_recordings_reach_the_service_and_are_recognised(model) -> None:
     from service.hub import StreamHub
     from service.zenoh_bridge import ZenohBridge, make_config
     from tracker.publish import publish_tracks
 
-    endpoint = _endpoint()
+    endpoint = loopback_endpoint()
     hub = StreamHub(*model)
     track, _ = scripted_session(("take_off",), random_state=2)
     with ZenohBridge(hub, make_config(listen=[endpoint])):
         with zenoh.open(make_config(connect=[endpoint])) as session:
             time.sleep(0.5)
             sent = publish_tracks(session, "carol", [track, track], speed=4.0, user_ned=(5, 1, 0))
-            assert _until(lambda: hub.metrics.frames_in >= sent)
+            assert poll_until(lambda: hub.metrics.frames_in >= sent)
     assert sent == 2 * track.n_frames
     assert hub.metrics.frames_dropped == 0 and hub.rejected_frames() == 0  # stamps increase
     assert [d.behaviour for d in hub.history("carol") if d.changed].count("take_off") == 2
@@ -142,7 +127,7 @@ def test_pantomime_publish_replays_a_recording_folder(model, tmp_path) -> None:
 
     track, _ = scripted_session(("land",), random_state=4)
     save_recordings(tmp_path / "mine", [track.relabelled("land")])
-    endpoint = _endpoint()
+    endpoint = loopback_endpoint()
     hub = StreamHub(*model)
     with ZenohBridge(hub, make_config(listen=[endpoint])):
         done = _pantomime(
@@ -150,7 +135,7 @@ def test_pantomime_publish_replays_a_recording_folder(model, tmp_path) -> None:
             "--connect", endpoint,
         )  # fmt: skip
         assert done.returncode == 0, done.stderr
-        assert _until(lambda: hub.metrics.frames_in >= 2 * track.n_frames, 10.0)
+        assert poll_until(lambda: hub.metrics.frames_in >= 2 * track.n_frames, 10.0)
     assert f"sent {2 * track.n_frames} frames" in done.stdout
     assert hub.users() == ["dave"] and hub.metrics.frames_dropped == 0
 
@@ -175,3 +160,35 @@ def test_pantomime_publish_refuses_a_vehicle_recording(tmp_path) -> None:
     save_recordings(tmp_path / "flights", synthetic_behaviours(1, random_state=0))
     done = _pantomime(str(tmp_path / "flights"), "--speed", "0")
     assert done.returncode == 2 and "no person's joints" in done.stderr
+
+
+def test_pantomime_publish_without_a_router_gives_up_with_one_line() -> None:
+    done = _pantomime("--scripted", "land", "--mode", "client", "--connect", loopback_endpoint(),
+                      "--wait", "1")  # fmt: skip
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "no Zenoh session after 1 s" in done.stderr and done.stderr.count("\n") == 1
+
+
+def test_a_tracker_started_before_its_router_waits_for_it(model) -> None:
+    from service.hub import StreamHub
+    from service.zenoh_bridge import ZenohBridge, make_config
+
+    endpoint = loopback_endpoint()
+    tracker = subprocess.Popen(
+        [sys.executable, "-m", "service.cli", "publish", "--scripted", "hover", "--speed", "0",
+         "--mode", "client", "--connect", endpoint, "--wait", "30", "--user", "erin"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        time.sleep(3.0)  # the tracker is up and failing to connect
+        assert tracker.poll() is None
+        hub = StreamHub(*model)
+        with ZenohBridge(hub, make_config("router", listen=[endpoint])):
+            out, err = tracker.communicate(timeout=60)
+            assert tracker.returncode == 0, err
+            sent = int(out.split("sent ")[1].split()[0])
+            assert poll_until(lambda: hub.metrics.frames_in >= sent, 10.0)
+        assert hub.users() == ["erin"] and sent > 100
+    finally:
+        if tracker.poll() is None:
+            tracker.kill()
