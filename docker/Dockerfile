@@ -1,0 +1,24 @@
+# One image, three roles; the command picks one:
+#   pantomime serve --config /etc/pantomime/service.toml   (the service: Zenoh router, REST, MAVSDK)
+#   pantomime sim run ...                                   (a simulated vehicle, for trying it out)
+#   pantomime publish ...                                   (a tracker replaying recordings)
+# Build from the repository root: docker build -f docker/Dockerfile -t pantomime .
+FROM python:3.11-slim
+
+# mavsdk 4 and eclipse-zenoh ship manylinux wheels (x86_64 and aarch64) with their native
+# parts inside, so no compiler or system packages are needed.
+WORKDIR /opt/pantomime
+COPY pyproject.toml README.md LICENSE ./
+COPY recogniser recogniser
+COPY tracker tracker
+COPY sim sim
+COPY service service
+RUN pip install --no-cache-dir ".[sim,service]" \
+    && useradd --create-home --uid 10001 pantomime
+
+# The synthetic behaviour library is generated at start (seeded); a flown library can be
+# mounted and named with PANTOMIME_LIBRARY=/data/library.
+USER pantomime
+WORKDIR /home/pantomime
+ENTRYPOINT ["pantomime"]
+CMD ["serve", "--config", "/etc/pantomime/service.toml"]

@@ -1,0 +1,192 @@
+"""docker/: everything about the deployment that can be checked without a Docker engine.
+
+No engine runs here, so the image is never built in CI. What is checked instead: the compose
+commands parse with the real command line, the settings file loads, the ports line up, the
+Dockerfile copies every package, and the three roles, started as separate processes with
+exactly the compose commands and settings (host names -> 127.0.0.1, ports -> free ones),
+find each other over Zenoh and MAVLink.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import re
+import signal
+import socket
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import httpx
+import pytest
+
+yaml = pytest.importorskip("yaml")
+
+from recogniser.behaviours import BEHAVIOURS  # noqa: E402
+from service.cli import SUBCOMMANDS  # noqa: E402
+from service.settings import load_settings  # noqa: E402
+from service.testing import poll_until  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[2]
+DOCKER = REPO / "docker"
+TOKEN = "deployment-test-token"
+
+
+@pytest.fixture(scope="module")
+def compose() -> dict:
+    return yaml.safe_load((DOCKER / "compose.yaml").read_text())
+
+
+def command(compose: dict, role: str) -> list[str]:
+    return [str(part) for part in compose["services"][role]["command"]]
+
+
+def parse(argv: list[str]) -> argparse.Namespace:
+    """``pantomime ARGV`` parsed by the subcommand's own parser (SystemExit if it refuses)."""
+    module = importlib.import_module(SUBCOMMANDS[argv[0]][0])
+    parser = argparse.ArgumentParser(prog=f"pantomime {argv[0]}")
+    module.configure(parser)
+    return parser.parse_args(argv[1:])
+
+
+def port_of(endpoint: str) -> int:
+    return int(endpoint.rsplit(":", 1)[1])
+
+
+def test_every_compose_command_is_a_valid_pantomime_command(compose: dict) -> None:
+    assert set(compose["services"]) == {"service", "sim", "tracker"}
+    for role, spec in compose["services"].items():
+        assert spec["image"] == "pantomime:latest", role
+    serve = parse(command(compose, "service"))
+    assert serve.config == "/etc/pantomime/service.toml"
+    sim = parse(command(compose, "sim"))
+    assert sim.sim_command == "run" and sim.host == "service"
+    tracker = parse(command(compose, "tracker"))
+    assert tracker.mode == "client" and tracker.connect == ["tcp/service:7447"]
+    assert set(tracker.scripted.split(",")) <= set(BEHAVIOURS)
+
+
+def test_the_settings_load_and_the_ports_line_up(compose: dict) -> None:
+    mounts = compose["services"]["service"]["volumes"]
+    assert "./service.toml:/etc/pantomime/service.toml:ro" in mounts
+    settings = load_settings(DOCKER / "service.toml", token=TOKEN)
+    assert settings.zenoh_mode == "router" and not settings.gesture_control
+    assert settings.token == TOKEN  # the file holds none; it comes from the environment
+    assert "PANTOMIME_TOKEN:?" in compose["services"]["service"]["environment"]["PANTOMIME_TOKEN"]
+    assert "token" not in tomllib.loads((DOCKER / "service.toml").read_text())
+    published = compose["services"]["service"]["ports"]
+    zenoh_port = port_of(settings.zenoh_listen[0])
+    assert zenoh_port == port_of(parse(command(compose, "tracker")).connect[0])
+    assert f"{zenoh_port}:{zenoh_port}" in published
+    mavlink_port = port_of(settings.drone_url or "")
+    assert settings.drone_url.startswith("udpin://0.0.0.0:")  # type: ignore[union-attr]
+    assert mavlink_port == parse(command(compose, "sim")).base_port
+    assert f"{mavlink_port}:{mavlink_port}/udp" in published
+    assert settings.host == "0.0.0.0"  # inside the container; published on localhost only
+    assert f"127.0.0.1:{settings.port}:{settings.port}" in published
+
+
+def test_the_dockerfile_copies_every_package_and_installs_real_extras() -> None:
+    dockerfile = (DOCKER / "Dockerfile").read_text()
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())
+    packages = {p.rstrip("*") for p in project["tool"]["setuptools"]["packages"]["find"]["include"]}
+    copied = set(re.findall(r"^COPY (\w+) \1$", dockerfile, flags=re.MULTILINE))
+    assert copied == packages
+    for name in re.search(r"^COPY ((?:\S+ )+)\./$", dockerfile, re.MULTILINE)[1].split():  # type: ignore[index]
+        assert (REPO / name).is_file(), name
+    [extras] = re.findall(r'pip install --no-cache-dir "\.\[([\w,]+)\]"', dockerfile)
+    assert set(extras.split(",")) <= set(project["project"]["optional-dependencies"])
+    assert re.search(r'^ENTRYPOINT \["pantomime"\]$', dockerfile, re.MULTILINE)
+
+
+def _free(kind: int) -> int:
+    with socket.socket(socket.AF_INET, kind) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _localised(text: str, ports: dict[int, int]) -> str:
+    """The compose world on one machine: host names and 0.0.0.0 -> 127.0.0.1, free ports."""
+    text = text.replace("tcp/service:", "tcp/127.0.0.1:").replace("0.0.0.0", "127.0.0.1")
+    for old, new in ports.items():
+        text = re.sub(rf"\b{old}\b", str(new), text)
+    return text
+
+
+def _start(argv: list[str], env: dict) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "service.cli", *argv],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
+
+
+def test_the_three_roles_find_each_other_as_separate_processes(compose, tmp_path) -> None:
+    ports = {7447: _free(socket.SOCK_STREAM), 8000: _free(socket.SOCK_STREAM)}
+    ports[14540] = _free(socket.SOCK_DGRAM)
+    settings_file = tmp_path / "service.toml"
+    settings_file.write_text(_localised((DOCKER / "service.toml").read_text(), ports))
+    env = {**os.environ, "PANTOMIME_TOKEN": TOKEN}
+
+    def role(name: str) -> list[str]:
+        argv = [_localised(part, ports) for part in command(compose, name)]
+        argv = ["127.0.0.1" if part == "service" else part for part in argv]  # --host service
+        return [str(settings_file) if p == "/etc/pantomime/service.toml" else p for p in argv]
+
+    processes = {"service": _start(role("service"), env)}
+    try:
+        rest = f"http://127.0.0.1:{ports[8000]}"
+        assert poll_until(lambda: _get(rest, "/health") is not None, 60), _output(processes)
+        processes["sim"] = _start(role("sim"), env)
+        processes["tracker"] = _start(role("tracker"), env)
+        assert poll_until(lambda: (_get(rest, "/health") or {}).get("drone") == "connected", 60), (
+            _output(processes)
+        )
+
+        def recognised() -> set[str]:
+            history = _get(rest, "/history/alice?limit=200") or []
+            return {d["behaviour"] for d in history if d["changed"]}
+
+        assert poll_until(lambda: {"take_off", "hover"} <= recognised(), 90), _output(processes)
+        metrics = _get(rest, "/metrics")
+        assert metrics["frames_dropped"] == 0 and metrics["frames_rejected"] == 0
+        assert metrics["intents"] == 0  # gesture control is off in the deployment settings
+        assert _get(rest, "/drone")["armed"] is False
+    finally:
+        for process in processes.values():
+            if process.poll() is None:
+                os.killpg(process.pid, signal.SIGINT)
+        for process in processes.values():
+            try:
+                process.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                os.killpg(process.pid, signal.SIGKILL)
+                process.wait()
+
+
+def _get(base: str, path: str):
+    try:
+        reply = httpx.get(base + path, timeout=2.0)
+    except httpx.HTTPError:
+        return None
+    return reply.json() if reply.status_code == 200 else None
+
+
+def _output(processes: dict[str, subprocess.Popen]) -> str:
+    """What the roles printed so far (for a failure message); stops the ones still running."""
+    lines = []
+    for name, process in processes.items():
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGINT)
+        try:
+            out, _ = process.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            out = "(still running)"
+        lines.append(f"--- {name} (exit {process.returncode}):\n{out[-2000:]}")
+    return "\n".join(lines)
