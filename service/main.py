@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
+import logging
 import sys
 from collections.abc import AsyncIterator
 
@@ -60,6 +61,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--zenoh-listen", action="append", help="e.g. tcp/127.0.0.1:7447")
     parser.add_argument("--zenoh-connect", action="append")
     parser.add_argument("--library", help="'synthetic' or a behaviour recording folder")
+    parser.add_argument(
+        "--log-level",
+        default="INFO",
+        choices=("DEBUG", "INFO", "WARNING", "ERROR"),
+        help="INFO: every change of behaviour, every intent and drone command (default)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -82,6 +89,9 @@ def run(args: argparse.Namespace) -> int:
     except (OSError, ValueError) as error:
         print(f"pantomime serve: {error}", file=sys.stderr)
         return 2
+    logging.basicConfig(
+        level=args.log_level, format="%(asctime)s %(levelname)s %(name)s: %(message)s"
+    )
     try:
         asyncio.run(main(settings))
     except KeyboardInterrupt:

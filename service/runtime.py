@@ -10,6 +10,7 @@ A stop (REST or Zenoh) goes the same way and always reaches the drone.
 from __future__ import annotations
 
 import asyncio
+import logging
 import time
 from collections import deque
 from dataclasses import asdict
@@ -28,6 +29,8 @@ from .settings import ServiceSettings
 from .zenoh_bridge import ZenohBridge, make_config
 
 TICK_S = 0.2  # how often stalled streams are checked
+
+log = logging.getLogger(__name__)
 
 
 class Service:
@@ -111,6 +114,13 @@ class Service:
     def on_decision(self, message: dict, arrived: float | None = None) -> Intent | None:
         """Loop: publish the decision to listeners, pass it through the gate, maybe fly."""
         self._publish({"type": "decision", **message})
+        if message.get("changed"):
+            log.info(
+                "%s: %s (confidence %.2f)",
+                message.get("user"),
+                message.get("behaviour"),
+                message.get("confidence", float("nan")),
+            )
         state = self.drone.state if self.drone is not None else None
         intent = self.gate.on_decision(message, time.monotonic(), state)
         if intent is not None:
@@ -131,6 +141,7 @@ class Service:
 
     def _request(self, intent: Intent) -> None:
         record = {"time": time.time(), **asdict(intent)}
+        log.info("intent: %s from %s (%s)", intent.action, intent.source, intent.reason)
         self.intents.append(record)
         self._publish({"type": "intent", **record})
         if self.drone is not None:

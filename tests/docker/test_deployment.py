@@ -116,15 +116,17 @@ def _localised(text: str, ports: dict[int, int]) -> str:
     return text
 
 
-def _start(argv: list[str], env: dict) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-m", "service.cli", *argv],
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        start_new_session=True,
-    )
+def _start(argv: list[str], env: dict, log: Path) -> subprocess.Popen:
+    """Start ``pantomime ARGV``; its output goes to ``log`` (a pipe could fill and block it)."""
+    with open(log, "w") as out:
+        return subprocess.Popen(
+            [sys.executable, "-m", "service.cli", *argv],
+            env=env,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
+        )
 
 
 def test_the_three_roles_find_each_other_as_separate_processes(compose, tmp_path) -> None:
@@ -139,21 +141,24 @@ def test_the_three_roles_find_each_other_as_separate_processes(compose, tmp_path
         argv = ["127.0.0.1" if part == "service" else part for part in argv]  # --host service
         return [str(settings_file) if p == "/etc/pantomime/service.toml" else p for p in argv]
 
-    processes = {"service": _start(role("service"), env)}
+    logs = {name: tmp_path / f"{name}.log" for name in ("service", "sim", "tracker")}
+    processes = {"service": _start(role("service"), env, logs["service"])}
     try:
         rest = f"http://127.0.0.1:{ports[8000]}"
-        assert poll_until(lambda: _get(rest, "/health") is not None, 60), _output(processes)
-        processes["sim"] = _start(role("sim"), env)
-        processes["tracker"] = _start(role("tracker"), env)
+        assert poll_until(lambda: _get(rest, "/health") is not None, 60), _output(processes, logs)
+        processes["sim"] = _start(role("sim"), env, logs["sim"])
+        processes["tracker"] = _start(role("tracker"), env, logs["tracker"])
         assert poll_until(lambda: (_get(rest, "/health") or {}).get("drone") == "connected", 60), (
-            _output(processes)
+            _output(processes, logs)
         )
 
         def recognised() -> set[str]:
             history = _get(rest, "/history/alice?limit=200") or []
             return {d["behaviour"] for d in history if d["changed"]}
 
-        assert poll_until(lambda: {"take_off", "hover"} <= recognised(), 90), _output(processes)
+        assert poll_until(lambda: {"take_off", "hover"} <= recognised(), 90), _output(
+            processes, logs
+        )
         metrics = _get(rest, "/metrics")
         assert metrics["frames_dropped"] == 0 and metrics["frames_rejected"] == 0
         assert metrics["intents"] == 0  # gesture control is off in the deployment settings
@@ -168,6 +173,10 @@ def test_the_three_roles_find_each_other_as_separate_processes(compose, tmp_path
             except subprocess.TimeoutExpired:
                 os.killpg(process.pid, signal.SIGKILL)
                 process.wait()
+    # `pantomime serve` says what it recognises and that gestures do not fly it yet.
+    said = logs["service"].read_text()
+    assert "alice: take_off (confidence" in said and "gesture control off" in said
+    assert processes["service"].returncode == 0  # SIGINT is a clean stop
 
 
 def _get(base: str, path: str):
@@ -178,15 +187,16 @@ def _get(base: str, path: str):
     return reply.json() if reply.status_code == 200 else None
 
 
-def _output(processes: dict[str, subprocess.Popen]) -> str:
+def _output(processes: dict[str, subprocess.Popen], logs: dict[str, Path]) -> str:
     """What the roles printed so far (for a failure message); stops the ones still running."""
     lines = []
     for name, process in processes.items():
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGINT)
         try:
-            out, _ = process.communicate(timeout=10)
+            process.wait(timeout=10)
         except subprocess.TimeoutExpired:
-            out = "(still running)"
-        lines.append(f"--- {name} (exit {process.returncode}):\n{out[-2000:]}")
+            pass
+        text = logs[name].read_text()[-2000:]
+        lines.append(f"--- {name} (exit {process.returncode}):\n{text}")
     return "\n".join(lines)
