@@ -154,6 +154,11 @@ class DecisionMaker:
     def behaviour(self) -> str:
         return self._current
 
+    @property
+    def last_time(self) -> float:
+        """Time of the newest frame accepted (``-inf`` before the first)."""
+        return self._last_time
+
     def push(self, time: float, positions: np.ndarray) -> Decision | None:
         """Add one frame ``(J, 3)`` (NaN = joint not tracked); return a Decision on window hops.
 

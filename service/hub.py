@@ -35,7 +35,6 @@ class UserState:
     last_decision: Decision | None = None
     last_frame_wall: float = 0.0  # wall-clock time the last frame arrived (for stall detection)
     history: deque = field(default_factory=lambda: deque(maxlen=200))
-    last_frame_time: float = -float("inf")  # tracker clock
     user_ned: tuple[float, float, float] | None = None  # newest position the tracker reported
     user_ned_time: float = -float("inf")  # tracker clock
 
@@ -79,7 +78,6 @@ class StreamHub:
                 state = UserState(DecisionMaker(self.model, self.config, JOINTS))
                 self._users[user] = state
             state.last_frame_wall = wallclock.monotonic()
-            state.last_frame_time = max(state.last_frame_time, frame.time)
             if frame.user_ned is not None and frame.time >= state.user_ned_time:
                 state.user_ned, state.user_ned_time = frame.user_ned, frame.time
             decision = state.stream.push(frame.time, frame.positions)
@@ -110,7 +108,7 @@ class StreamHub:
             state = self._users.get(user)
             if state is None or state.user_ned is None:
                 return None
-            age = state.last_frame_time - state.user_ned_time
+            age = state.stream.last_time - state.user_ned_time
             return state.user_ned if age <= USER_POSITION_MAX_AGE_S else None
 
     def seconds_since_frame(self, user: str) -> float:

@@ -67,14 +67,8 @@ def run(args: argparse.Namespace) -> int:
 
     from service.zenoh_bridge import make_config
 
-    from .publish import canonical_frames, publish_tracks
+    from .publish import publish_tracks
 
-    try:
-        for track in tracks:
-            canonical_frames(track)  # refuse a vehicle track before anything is sent
-    except ValueError as error:
-        print(f"pantomime publish: {error}", file=sys.stderr)
-        return 2
     seconds = sum(t.duration for t in tracks) * args.loop
     print(
         f"publishing {len(tracks)} recording(s) x {args.loop} as {args.user!r} on "
@@ -117,6 +111,13 @@ def _open(open_session, wait_s: float):
 
 
 def _load(args: argparse.Namespace) -> list:
+    """The tracks to publish; ValueError (before anything is sent) for a vehicle track."""
+    from .publish import require_person
+
+    return [require_person(track) for track in _read(args)]
+
+
+def _read(args: argparse.Namespace) -> list:
     if args.scripted is not None:
         from recogniser.behaviours import BEHAVIOURS
 

@@ -28,18 +28,23 @@ from service.payload import encode_frame
 GAP_S = 1.0  # recorded seconds without frames between consecutive tracks (a person pausing)
 
 
+def require_person(track: JointTrack) -> JointTrack:
+    """``track`` if it holds any canonical joint, else ValueError (e.g. a vehicle flight)."""
+    if not any(track.has_joint(j) for j in JOINTS):
+        raise ValueError(
+            f"{track.source or 'track'} has no person's joints (it has "
+            f"{', '.join(track.joint_names)}): only people are published as joint frames"
+        )
+    return track
+
+
 def canonical_frames(track: JointTrack) -> np.ndarray:
     """The track's positions in canonical joint order ``(T, len(JOINTS), 3)``, NaN where a
     joint is missing from the recording or untracked in a frame.
 
     Raises ValueError for a track that has none of the canonical joints (a vehicle flight).
     """
-    present = [j for j in JOINTS if track.has_joint(j)]
-    if not present:
-        raise ValueError(
-            f"{track.source or 'track'} has no person's joints (it has "
-            f"{', '.join(track.joint_names)}): only people are published as joint frames"
-        )
+    require_person(track)
     frames = np.full((track.n_frames, len(JOINTS), 3), np.nan)
     for i, name in enumerate(JOINTS):
         if track.has_joint(name):
@@ -135,4 +140,11 @@ def publish_tracks(
         publisher.undeclare()
 
 
-__all__ = ["FramePacer", "PacedFrame", "canonical_frames", "paced_frames", "publish_tracks"]
+__all__ = [
+    "FramePacer",
+    "PacedFrame",
+    "canonical_frames",
+    "paced_frames",
+    "publish_tracks",
+    "require_person",
+]

@@ -14,7 +14,6 @@ import importlib
 import os
 import re
 import signal
-import socket
 import subprocess
 import sys
 import tomllib
@@ -28,7 +27,8 @@ yaml = pytest.importorskip("yaml")
 from recogniser.behaviours import BEHAVIOURS  # noqa: E402
 from service.cli import SUBCOMMANDS  # noqa: E402
 from service.settings import load_settings  # noqa: E402
-from service.testing import poll_until  # noqa: E402
+from service.testing import free_tcp_port, poll_until  # noqa: E402
+from sim.testing import free_udp_port  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 DOCKER = REPO / "docker"
@@ -102,12 +102,6 @@ def test_the_dockerfile_copies_every_package_and_installs_real_extras() -> None:
     assert re.search(r'^ENTRYPOINT \["pantomime"\]$', dockerfile, re.MULTILINE)
 
 
-def _free(kind: int) -> int:
-    with socket.socket(socket.AF_INET, kind) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def _localised(text: str, ports: dict[int, int]) -> str:
     """The compose world on one machine: host names and 0.0.0.0 -> 127.0.0.1, free ports."""
     text = text.replace("tcp/service:", "tcp/127.0.0.1:").replace("0.0.0.0", "127.0.0.1")
@@ -130,8 +124,7 @@ def _start(argv: list[str], env: dict, log: Path) -> subprocess.Popen:
 
 
 def test_the_three_roles_find_each_other_as_separate_processes(compose, tmp_path) -> None:
-    ports = {7447: _free(socket.SOCK_STREAM), 8000: _free(socket.SOCK_STREAM)}
-    ports[14540] = _free(socket.SOCK_DGRAM)
+    ports = {7447: free_tcp_port(), 8000: free_tcp_port(), 14540: free_udp_port()}
     settings_file = tmp_path / "service.toml"
     settings_file.write_text(_localised((DOCKER / "service.toml").read_text(), ports))
     env = {**os.environ, "PANTOMIME_TOKEN": TOKEN}
