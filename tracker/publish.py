@@ -26,6 +26,7 @@ from service import keys
 from service.payload import encode_frame
 
 GAP_S = 1.0  # recorded seconds without frames between consecutive tracks (a person pausing)
+DRAIN_S = 10.0  # at most this long for the service to read the last frames (2 s on a busy link)
 
 
 def require_person(track: JointTrack) -> JointTrack:
@@ -115,6 +116,7 @@ def publish_tracks(
     user_ned: tuple[float, float, float] | None = None,
     clock_origin: float | None = None,
     wait_for_subscriber_s: float = 0.0,
+    drain_s: float = DRAIN_S,
 ) -> int:
     """Publish ``tracks`` on an open Zenoh ``session`` as ``user``; return frames sent.
 
@@ -123,8 +125,17 @@ def publish_tracks(
     rejected as late by the service. With ``wait_for_subscriber_s``, the first frame waits
     (that long at most) until a subscriber, e.g. the service, is known: Zenoh drops frames
     put before the subscriber's declaration has reached this session.
+
+    A replay loses no frames: the publisher blocks rather than drops when the link is
+    congested, and before returning it waits (``drain_s`` at most) until the service has
+    read everything sent (:func:`drain`), so closing the session right after does not
+    discard frames still queued on the link.
     """
-    publisher = session.declare_publisher(keys.joints(user))
+    import zenoh  # here, so that importing the pacing model needs no Zenoh
+
+    publisher = session.declare_publisher(
+        keys.joints(user), congestion_control=zenoh.CongestionControl.BLOCK
+    )
     deadline = time.monotonic() + wait_for_subscriber_s
     while not publisher.matching_status.matching and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -135,15 +146,31 @@ def publish_tracks(
         publisher.put(payload)
 
     try:
-        return FramePacer(send, speed).run(paced_frames(tracks))
+        sent = FramePacer(send, speed).run(paced_frames(tracks))
     finally:
         publisher.undeclare()
+    drain(session, user, drain_s)
+    return sent
+
+
+def drain(session, user: str, timeout_s: float = DRAIN_S) -> None:
+    """Wait (``timeout_s`` at most) until the service has received every frame this
+    session sent for ``user``.
+
+    Zenoh delivers a session's messages of one priority in order, and a query ends when
+    every queryable it reached has handled it, so a query for the user's behaviour, sent
+    after the last frame, ends after the service has received every frame before it. With
+    no service listening it ends at once: there is nobody to wait for.
+    """
+    for _ in session.get(keys.behaviour(user), timeout=timeout_s):
+        pass  # the answers do not matter, only that the query has ended
 
 
 __all__ = [
     "FramePacer",
     "PacedFrame",
     "canonical_frames",
+    "drain",
     "paced_frames",
     "publish_tracks",
     "require_person",

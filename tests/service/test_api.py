@@ -17,6 +17,7 @@ from service.payload import encode_frame  # noqa: E402
 from service.settings import ServiceSettings  # noqa: E402
 from service.testing import loopback_endpoint  # noqa: E402
 from service.zenoh_bridge import make_config  # noqa: E402
+from tracker.publish import drain  # noqa: E402
 from tracker.scripted_mime import scripted_session  # noqa: E402
 
 TOKEN = "test-token-123"
@@ -50,7 +51,7 @@ async def _publish_mime(endpoint: str, user: str, behaviours=("take_off",)) -> i
                 payload = encode_frame(t, frame, seq, user_ned=USER_NED)
                 session.put(keys.joints(user), payload, congestion_control=block)
             session.put(keys.joints(user), b"{broken", congestion_control=block)
-            time.sleep(0.3)
+            drain(session, user)  # the service has them all before the session closes
 
     await asyncio.get_running_loop().run_in_executor(None, publish)
     return track.n_frames + 1

@@ -116,6 +116,36 @@ def test_published_recordings_reach_the_service_and_are_recognised(model) -> Non
     assert hub.user_position("carol") == (5.0, 1.0, 0.0)
 
 
+class SlowHub:
+    """A service that needs 0.5 ms per frame: the link backs up during a fast replay."""
+
+    def __init__(self, hub) -> None:
+        self.hub = hub
+
+    def ingest(self, user: str, payload: bytes):
+        time.sleep(0.0005)
+        return self.hub.ingest(user, payload)
+
+    def __getattr__(self, name: str):
+        return getattr(self.hub, name)
+
+
+def test_a_fast_replay_to_a_slow_service_loses_no_frames_when_the_session_closes(model) -> None:
+    from service.hub import StreamHub
+    from service.zenoh_bridge import ZenohBridge, make_config
+    from tracker.publish import publish_tracks
+
+    endpoint = loopback_endpoint()
+    hub = StreamHub(*model)
+    track, _ = scripted_session(("land",), random_state=4)
+    with ZenohBridge(SlowHub(hub), make_config(listen=[endpoint])):  # type: ignore[arg-type]
+        with zenoh.open(make_config(connect=[endpoint])) as session:
+            sent = publish_tracks(session, "erin", [track] * 16, speed=0, wait_for_subscriber_s=5)
+        # The publishing session is closed: what had not reached the service is lost.
+        assert poll_until(lambda: hub.metrics.frames_in >= sent, 10.0), hub.metrics.frames_in
+    assert sent == 16 * track.n_frames and hub.metrics.frames_in == sent
+
+
 def _pantomime(*args: str) -> subprocess.CompletedProcess:
     command = [sys.executable, "-m", "service.cli", "publish", *args]
     return subprocess.run(command, capture_output=True, text=True, timeout=120)
