@@ -26,7 +26,7 @@ from service import keys
 from service.payload import encode_frame
 
 GAP_S = 1.0  # recorded seconds without frames between consecutive tracks (a person pausing)
-DRAIN_S = 10.0  # at most this long for the service to read the last frames (2 s on a busy link)
+DRAIN_S = 10.0  # at most this long for the service to read the last frames (5000 queued: 2.9 s)
 
 
 def require_person(track: JointTrack) -> JointTrack:
