@@ -42,8 +42,8 @@ def _endpoint() -> str:
 def _publish(endpoint: str, user: str, track, segments, stroke_ends: dict, started) -> None:
     import zenoh
 
-    from service import keys
-    from service.payload import encode_frame
+    from contract import keys
+    from contract.payload import encode_frame
     from service.zenoh_bridge import make_config
 
     pending = list(segments)
@@ -142,8 +142,8 @@ _PUBLISHER = textwrap.dedent(
     """
     import sys, time
     import zenoh
-    from service import keys
-    from service.payload import encode_frame
+    from contract import keys
+    from contract.payload import encode_frame
     from service.zenoh_bridge import make_config
     from tracker.scripted_mime import scripted_session
     endpoint, users, seconds = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])

@@ -10,6 +10,7 @@ FROM python:3.11-slim
 WORKDIR /opt/pantomime
 COPY pyproject.toml README.md LICENSE ./
 COPY recogniser recogniser
+COPY contract contract
 COPY tracker tracker
 COPY sim sim
 COPY service service

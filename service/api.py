@@ -18,9 +18,10 @@ from fastapi import APIRouter, Depends, FastAPI, Header, HTTPException, Path, Qu
 from fastapi.responses import StreamingResponse
 from pydantic import BaseModel
 
+from contract.keys import check_user
+from contract.payload import decision_to_dict
+
 from .drone import Intent
-from .hub import decision_to_dict
-from .keys import check_user
 from .runtime import Service
 
 UserId = Annotated[str, Path(pattern=r"^[A-Za-z0-9_-]{1,64}$", description="tracked user id")]

@@ -1,6 +1,6 @@
 """``pantomime eval``: how well does the recogniser label recorded gestures?
 
-Input is anything :func:`tracker.recording.load_any` reads (a recording folder, a CSV, a
+Input is anything :func:`tracker.load.load_any` reads (a recording folder, a CSV, a
 NATOPS ``.ts``); MSRC-12 sequences and UTKinect takes are cut into their labelled
 gestures first (:func:`tracker.importers.msrc12_instances`,
 :func:`tracker.importers.utkinect_segments`). Each recording becomes the normalised path
@@ -197,7 +197,7 @@ def evaluate_command(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
 def load_gestures(path: str | Path) -> list[JointTrack]:
     """Labelled gestures from a path: MSRC-12 and UTKinect cut into their instances."""
     from tracker import importers
-    from tracker.recording import load_any
+    from tracker.load import load_any
 
     path = Path(path)
     files = sorted(path.iterdir()) if path.is_dir() else [path]

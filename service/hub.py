@@ -18,13 +18,12 @@ import time as wallclock
 from collections import deque
 from dataclasses import dataclass, field
 
+from contract.keys import check_user
+from contract.payload import PayloadError, decode_frame
 from recogniser.joints import JOINTS
 from recogniser.lean import LeanModel
 from recogniser.pipeline import RecogniserConfig
 from recogniser.streaming import Decision, DecisionMaker
-
-from .keys import check_user
-from .payload import PayloadError, decode_frame
 
 USER_POSITION_MAX_AGE_S = 1.0  # tracker seconds a reported user position stays current
 
@@ -120,23 +119,3 @@ class StreamHub:
     def rejected_frames(self) -> int:
         with self._lock:
             return sum(s.stream.stats.rejected_frames for s in self._users.values())
-
-
-def decision_to_dict(
-    user: str, decision: Decision, user_ned: tuple[float, float, float] | None = None
-) -> dict:
-    """The JSON shape of a decision on Zenoh and REST; ``user_ned`` is the tracked position
-    of the user (:meth:`StreamHub.user_position`), None when the tracker gives none."""
-    return {
-        "user": user,
-        "behaviour": decision.behaviour,
-        "confidence": decision.confidence,
-        "candidate": decision.candidate,
-        "probabilities": decision.probabilities,
-        "window": {"start": decision.window_start, "end": decision.window_end},
-        "time": decision.time,
-        "changed": decision.changed,
-        "joint": decision.joint,
-        "reason": decision.reason,
-        "user_ned": list(user_ned) if user_ned is not None else None,
-    }

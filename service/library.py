@@ -26,7 +26,7 @@ def load_library(
     """
     if spec == SYNTHETIC:
         return synthetic_behaviours(per_behaviour, random_state=seed)
-    from tracker.recording import load_any
+    from tracker.load import load_any
 
     if not Path(spec).exists():
         raise FileNotFoundError(f"behaviour library {spec!r} is neither 'synthetic' nor a path")

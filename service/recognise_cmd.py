@@ -27,7 +27,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tracker.recording import load_any
+    from tracker.load import load_any
 
     try:
         tracks = load_any(args.path)

@@ -88,7 +88,7 @@ class SafetySettings:
         Take-off height and orbit radius of the intents.
     user_position_ned : tuple of float
         Where the user stands, metres (north, east, down) from home, when the tracker does
-        not say (a decision's ``user_ned``, see :mod:`service.payload`).
+        not say (a decision's ``user_ned``, see :mod:`contract.payload`).
     gesture_control : bool
         Whether gestures fly the drone from the start. Off by default: on everyday motion
         the recogniser still makes 0.02-0.4 false commands a minute, so a person must turn

@@ -14,8 +14,10 @@ from contextlib import ExitStack
 
 import zenoh
 
-from . import keys
-from .hub import StreamHub, decision_to_dict
+from contract import keys
+from contract.payload import decision_to_dict
+
+from .hub import StreamHub
 
 
 def make_config(
@@ -35,7 +37,7 @@ def make_config(
 class ZenohBridge:
     """Declares the subscriber, publisher side and queryable for a :class:`StreamHub`.
 
-    ``on_stop`` is called for any put on :data:`service.keys.STOP`.
+    ``on_stop`` is called for any put on :data:`contract.keys.STOP`.
     """
 
     def __init__(

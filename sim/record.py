@@ -278,7 +278,7 @@ def record_behaviours(
 
 def main(settings: RecordSettings) -> int:
     """Record the flown behaviour library into ``settings.out``."""
-    from tracker.recording import save_recordings  # the project's recording format
+    from contract.recording import save_recordings  # the project's recording format
 
     started = time.perf_counter()
     tracks = record_behaviours(

@@ -52,8 +52,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from contract import keys
     from recogniser.track import RecordingError
-    from service import keys
 
     try:
         keys.check_user(args.user)
@@ -129,7 +129,7 @@ def _read(args: argparse.Namespace) -> list:
             raise ValueError(f"--scripted takes mimes from {', '.join(BEHAVIOURS)}; got {mimes}")
         track, _ = scripted_session(mimes, random_state=args.seed)
         return [track]
-    from .recording import load_any
+    from .load import load_any
 
     tracks = load_any(args.path)
     if not tracks:

@@ -1,7 +1,7 @@
 """Replay joint tracks as a live tracker would: frames on ``pantomime/<user>/joints``.
 
-A tracker is anything that publishes joint frames (:mod:`service.payload`); this one reads
-them from recordings (any file :func:`tracker.recording.load_any` reads) or from the
+A tracker is anything that publishes joint frames (:mod:`contract.payload`); this one reads
+them from recordings (any file :func:`tracker.load.load_any` reads) or from the
 scripted miming person, so a running service can be tried, or load-tested, without a
 camera. The camera tracker will be another source feeding the same :class:`FramePacer`.
 
@@ -20,10 +20,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from contract import keys
+from contract.payload import encode_frame
 from recogniser.joints import JOINTS
 from recogniser.track import JointTrack
-from service import keys
-from service.payload import encode_frame
 
 GAP_S = 1.0  # recorded seconds without frames between consecutive tracks (a person pausing)
 DRAIN_S = 10.0  # at most this long for the service to read the last frames (5000 queued: 2.9 s)

@@ -8,12 +8,12 @@ import pytest
 
 zenoh = pytest.importorskip("zenoh")
 
+from contract import keys  # noqa: E402
+from contract.payload import encode_frame  # noqa: E402
 from recogniser.behaviours import synthetic_behaviours  # noqa: E402
 from recogniser.lean import LeanModel  # noqa: E402
 from recogniser.pipeline import fit_library  # noqa: E402
-from service import keys  # noqa: E402
 from service.main import serving  # noqa: E402
-from service.payload import encode_frame  # noqa: E402
 from service.settings import ServiceSettings  # noqa: E402
 from service.testing import loopback_endpoint  # noqa: E402
 from service.zenoh_bridge import make_config  # noqa: E402

@@ -15,10 +15,10 @@ import pytest
 zenoh = pytest.importorskip("zenoh")
 pytest.importorskip("mavsdk")
 
+from contract import keys  # noqa: E402
 from recogniser.behaviours import synthetic_behaviours  # noqa: E402
 from recogniser.lean import LeanModel  # noqa: E402
 from recogniser.pipeline import fit_library  # noqa: E402
-from service import keys  # noqa: E402
 from service.main import serving  # noqa: E402
 from service.settings import ServiceSettings  # noqa: E402
 from service.testing import loopback_endpoint, poll_until_async  # noqa: E402

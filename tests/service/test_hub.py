@@ -7,12 +7,12 @@ import json
 import numpy as np
 import pytest
 
+from contract.payload import decision_to_dict, encode_frame
 from recogniser.behaviours import synthetic_behaviours
 from recogniser.joints import JOINTS
 from recogniser.lean import LeanModel
 from recogniser.pipeline import fit_library
-from service.hub import USER_POSITION_MAX_AGE_S, StreamHub, decision_to_dict
-from service.payload import encode_frame
+from service.hub import USER_POSITION_MAX_AGE_S, StreamHub
 from tracker.scripted_mime import scripted_session
 
 

@@ -9,12 +9,12 @@ import pytest
 
 zenoh = pytest.importorskip("zenoh")
 
+from contract import keys  # noqa: E402
+from contract.payload import encode_frame  # noqa: E402
 from recogniser.behaviours import synthetic_behaviours  # noqa: E402
 from recogniser.lean import LeanModel  # noqa: E402
 from recogniser.pipeline import fit_library  # noqa: E402
-from service import keys  # noqa: E402
 from service.hub import StreamHub  # noqa: E402
-from service.payload import encode_frame  # noqa: E402
 from service.testing import loopback_endpoint, poll_until  # noqa: E402
 from service.zenoh_bridge import ZenohBridge, make_config  # noqa: E402
 from tracker.scripted_mime import scripted_session  # noqa: E402

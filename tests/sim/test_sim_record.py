@@ -7,9 +7,9 @@ import argparse
 import numpy as np
 import pytest
 
+from contract.recording import load_manifest, load_recordings
 from sim import cli
 from sim.record import BEHAVIOURS, record_behaviours
-from tracker.recording import load_manifest, load_recordings
 
 
 @pytest.fixture(scope="module")

@@ -29,7 +29,7 @@ from tracker.importers import (
     utkinect_segments,
 )
 from tracker.importers._table import read_table
-from tracker.recording import load_any
+from tracker.load import load_any
 
 MSRC12_GOGGLES = "MSRC12/data/P1_1_4_p06.csv.xz"  # 1684 rows, 375 without a skeleton
 MSRC12_LOST = "MSRC12/data/P1_1_10_p06.csv.xz"  # tracking lost for ~67 s mid-take

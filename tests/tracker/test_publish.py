@@ -9,12 +9,12 @@ import time
 import numpy as np
 import pytest
 
+from contract.recording import save_recordings
 from recogniser.behaviours import synthetic_behaviours
 from recogniser.joints import JOINTS, VEHICLE
 from recogniser.track import JointTrack
 from service.testing import loopback_endpoint, poll_until
 from tracker.publish import FramePacer, PacedFrame, canonical_frames, paced_frames
-from tracker.recording import save_recordings
 from tracker.scripted_mime import scripted_session
 
 

@@ -9,17 +9,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from recogniser.joints import JOINTS, VEHICLE
-from recogniser.track import JointTrack, RecordingError
-from tracker.recording import (
+from contract.recording import (
     MANIFEST,
     iter_recordings,
-    load_any,
     load_manifest,
     load_recording,
     load_recordings,
     save_recordings,
 )
+from recogniser.joints import JOINTS, VEHICLE
+from recogniser.track import JointTrack, RecordingError
 
 
 def make_track(rng: np.random.Generator, n_frames: int = 6, **meta) -> JointTrack:
@@ -119,22 +118,6 @@ def test_load_recording_of_a_folder_needs_exactly_one_recording(tmp_path, folder
 
     with pytest.raises(RecordingError, match="holds 3 recordings"):
         load_recording(folder)
-
-
-def test_load_any_reads_recording_folders_and_csvs(folder, tracks):
-    assert [t.label for t in load_any(folder)] == [t.label for t in tracks]
-    assert load_any(first_csv(folder))[0].equals(tracks[0])
-
-
-def test_load_any_names_a_file_it_cannot_read(tmp_path):
-    odd = tmp_path / "notes.md"
-    odd.write_text("hello")
-
-    with pytest.raises(RecordingError, match=r"notes\.md: is not a format"):
-        load_any(odd)
-
-
-# --- overwriting -------------------------------------------------------------------------
 
 
 def test_an_existing_recording_folder_is_kept_unless_overwrite(folder, tracks):

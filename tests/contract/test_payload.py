@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
+from contract.payload import PayloadError, decode_frame, encode_frame
 from recogniser.joints import JOINTS
-from service.payload import PayloadError, decode_frame, encode_frame
 
 
 def frame_positions(seed: int = 0) -> np.ndarray:

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from recogniser.joints import JOINTS
+from recogniser.streaming import Decision
 
 VERSION = 1
 _INDEX = {name: i for i, name in enumerate(JOINTS)}
@@ -119,3 +120,23 @@ def _user_ned(value: object) -> tuple[float, float, float] | None:
         )
     north, east, down = (float(c) for c in value)
     return (north, east, down)
+
+
+def decision_to_dict(
+    user: str, decision: Decision, user_ned: tuple[float, float, float] | None = None
+) -> dict:
+    """The JSON shape of a decision on Zenoh and REST; ``user_ned`` is the tracked position
+    of the user (:meth:`StreamHub.user_position`), None when the tracker gives none."""
+    return {
+        "user": user,
+        "behaviour": decision.behaviour,
+        "confidence": decision.confidence,
+        "candidate": decision.candidate,
+        "probabilities": decision.probabilities,
+        "window": {"start": decision.window_start, "end": decision.window_end},
+        "time": decision.time,
+        "changed": decision.changed,
+        "joint": decision.joint,
+        "reason": decision.reason,
+        "user_ned": list(user_ned) if user_ned is not None else None,
+    }

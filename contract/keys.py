@@ -1,7 +1,7 @@
 """Every Zenoh key expression pantomime uses, in one place (style rule 4).
 
 ==================================  =========================================================
-``pantomime/<user>/joints``         a tracker publishes joint frames (:mod:`service.payload`)
+``pantomime/<user>/joints``         a tracker publishes joint frames (:mod:`contract.payload`)
 ``pantomime/<user>/behaviour``      the service publishes every behaviour decision
 ``pantomime/<user>/behaviour`` get  a queryable answers with the user's current decision
 ``pantomime/*/behaviour`` get       ... or every tracked user's
