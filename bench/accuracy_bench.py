@@ -11,9 +11,9 @@ import numpy as np
 from sklearn.metrics import balanced_accuracy_score, recall_score
 from sklearn.model_selection import RepeatedStratifiedKFold, cross_val_score
 
-from recogniser.behaviours import synthetic_behaviours
 from recogniser.classifier import BiasCompensatedKNN
 from recogniser.pipeline import RecogniserConfig, make_classifier, prepare_flights
+from recogniser.synthetic_flights import synthetic_behaviours
 
 COMMAND = "python -m bench.accuracy_bench"
 

@@ -2,7 +2,7 @@
 
 * Per-window latency: one window at a time (as the stream asks), the same 200 prepared
   quadrotor windows for every classifier, all trained on the same 500-flight library:
-  ours as the stream runs it (:class:`recogniser.lean.LeanModel`) and as the scikit-learn
+  ours as the stream runs it (:class:`recogniser.model.BehaviourModel`) and as the scikit-learn
   pipeline, aeon's DTW-1NN (full window) and MiniRocket. Median and p99, and ratios.
 * NATOPS (fixed 180/180 split): ours (stacked PCA + bias-compensated KNN on all 24
   dimensions, ``k``/``d`` by inner 3-fold CV on the training split; and the pantomime front
@@ -27,7 +27,6 @@ from pathlib import Path
 import numpy as np
 from sklearn.pipeline import Pipeline
 
-from recogniser.behaviours import synthetic_behaviours
 from recogniser.classifier import BiasCompensatedKNN
 from recogniser.evaluation import (
     count_false_commands,
@@ -37,7 +36,7 @@ from recogniser.evaluation import (
     select_parameters,
 )
 from recogniser.features import StackedPCA
-from recogniser.lean import LeanModel
+from recogniser.model import BehaviourModel
 from recogniser.pipeline import (
     RecogniserConfig,
     fit_library,
@@ -46,6 +45,7 @@ from recogniser.pipeline import (
     prepare_gesture,
 )
 from recogniser.streaming import run_stream
+from recogniser.synthetic_flights import synthetic_behaviours
 
 COMMAND = "python -m bench.eval_bench"
 DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data"
@@ -95,7 +95,7 @@ def latency(quick: bool) -> list[dict]:
     y = np.array([t.label for t in library])
     windows = prepare_flights(synthetic_behaviours(10 if quick else 40, random_state=1), config)
     pipeline = make_classifier(config).fit(X, y)
-    lean = LeanModel.from_pipeline(pipeline)
+    lean = BehaviourModel.from_pipeline(pipeline)
     paths = np.transpose(windows, (0, 2, 1))  # the lean model takes (n, l, d)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -212,7 +212,7 @@ def false_commands(quick: bool) -> tuple[list[dict], dict]:
     from tracker.importers import load_msrc12, load_utkinect
 
     pipeline, config = fit_library(synthetic_behaviours(100, random_state=0))
-    model = LeanModel.from_pipeline(pipeline)
+    model = BehaviourModel.from_pipeline(pipeline)
     sources = {
         "MSRC-12": (sorted((DATA / "MSRC12" / "data").glob("*.csv.xz")), load_msrc12),
         "UTKinect": (

@@ -24,10 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from recogniser.behaviours import NO_GESTURE, synthetic_behaviours
-from recogniser.lean import LeanModel
+from recogniser.model import BehaviourModel
 from recogniser.pipeline import RecogniserConfig, fit_library
 from recogniser.streaming import run_stream
+from recogniser.synthetic_flights import synthetic_behaviours
+from recogniser.types import NO_GESTURE
 from tracker.scripted_mime import scripted_session
 
 COMMAND = "python -m bench.false_command_bench"
@@ -56,7 +57,7 @@ def _split(dataset: str, file: Path) -> str:
 
 
 def false_commands(
-    model: LeanModel, config: RecogniserConfig, quick: bool, command: str
+    model: BehaviourModel, config: RecogniserConfig, quick: bool, command: str
 ) -> list[dict]:
     from tracker.importers import load_msrc12, load_utkinect
 
@@ -104,7 +105,9 @@ def false_commands(
     return rows
 
 
-def scripted(model: LeanModel, config: RecogniserConfig, seeds: range, command: str) -> list[dict]:
+def scripted(
+    model: BehaviourModel, config: RecogniserConfig, seeds: range, command: str
+) -> list[dict]:
     recognised = total = wrong = 0
     lateness: list[float] = []
     for seed in seeds:
@@ -149,7 +152,7 @@ def measure(quick: bool = False) -> list[dict]:
     """Every number of this benchmark as rows (quantity, value, unit, command)."""
     command = f"{COMMAND} --quick" if quick else COMMAND
     pipeline, config = fit_library(synthetic_behaviours(100, random_state=0))
-    model = LeanModel.from_pipeline(pipeline)
+    model = BehaviourModel.from_pipeline(pipeline)
     rows = scripted(model, config, range(10) if quick else range(20), command)
     if (DATA / "MSRC12").is_dir() or (DATA / "UTKinect_Action3D").is_dir():
         rows += false_commands(model, config, quick, command)

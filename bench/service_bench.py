@@ -44,7 +44,7 @@ def _publish(endpoint: str, user: str, track, segments, stroke_ends: dict, start
 
     from contract import keys
     from contract.payload import encode_frame
-    from service.zenoh_bridge import make_config
+    from contract.session import make_config
 
     pending = list(segments)
     with zenoh.open(make_config(connect=[endpoint])) as session:
@@ -144,7 +144,7 @@ _PUBLISHER = textwrap.dedent(
     import zenoh
     from contract import keys
     from contract.payload import encode_frame
-    from service.zenoh_bridge import make_config
+    from contract.session import make_config
     from tracker.scripted_mime import scripted_session
     endpoint, users, seconds = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
     track, _ = scripted_session(random_state=0)
@@ -170,9 +170,10 @@ _PUBLISHER = textwrap.dedent(
 
 
 def _users_per_core(users: int, seconds: float) -> list[dict]:
+    from contract.session import make_config
     from service.hub import StreamHub
     from service.library import train
-    from service.zenoh_bridge import ZenohBridge, make_config
+    from service.zenoh_bridge import ZenohBridge
 
     model, config = train()
     hub = StreamHub(model, config, max_users=users + 1)

@@ -159,8 +159,8 @@ def recogniser_accuracy(quick: bool = False) -> list[dict]:
     """The recogniser on flown vs synthetic libraries (issue 2's pipeline, unchanged)."""
     from sklearn.model_selection import RepeatedStratifiedKFold, cross_val_score
 
-    from recogniser.behaviours import synthetic_behaviours
     from recogniser.pipeline import RecogniserConfig, make_classifier, prepare_flights
+    from recogniser.synthetic_flights import synthetic_behaviours
     from sim.record import record_behaviours
 
     started = time.perf_counter()

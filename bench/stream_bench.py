@@ -1,7 +1,7 @@
 """Per-frame cost of the streaming decision maker, against the scikit-learn route as its peer.
 
 Both routes run the same stream on the same scripted sessions in one process: ours
-(:class:`recogniser.lean.LeanModel` inside :class:`recogniser.streaming.DecisionMaker`) and
+(:class:`recogniser.model.BehaviourModel` inside :class:`recogniser.streaming.DecisionMaker`) and
 the same decision maker with the model swapped for the fitted scikit-learn pipeline's
 ``predict_proba``. Reported: microseconds per frame (median over repeats), the ratio, and
 users at 30 frames/s one core would keep up with. Run: ``python -m bench.stream_bench``.
@@ -13,26 +13,24 @@ import time
 
 import numpy as np
 
-from recogniser.behaviours import synthetic_behaviours
-from recogniser.lean import LeanModel
+from recogniser.model import BehaviourModel, Scores
 from recogniser.pipeline import fit_library
 from recogniser.streaming import DecisionMaker
+from recogniser.synthetic_flights import synthetic_behaviours
 from tracker.scripted_mime import scripted_session
 
 COMMAND = "python -m bench.stream_bench"
 
 
-class _SklearnRoute(LeanModel):
+class _SklearnRoute(BehaviourModel):
     """The lean model's interface answered by the scikit-learn pipeline (the peer)."""
 
     pipeline = None
 
-    def posteriors(self, paths):
+    def score(self, paths):
+        # The posterior from predict_proba; the novelty distances as the stream computes them.
         probabilities = self.pipeline.predict_proba(np.transpose(paths, (0, 2, 1)))
-        features = self.pipeline.named_steps["features"].transform(np.transpose(paths, (0, 2, 1)))
-        knn = self.pipeline.named_steps["knn"]
-        distance, _ = knn._index.kneighbors(features, n_neighbors=1)
-        return probabilities, distance[:, 0]
+        return Scores(probabilities, super().score(paths).nearest)
 
 
 def _per_frame_us(model, config, sessions, repeats: int) -> float:
@@ -51,7 +49,7 @@ def _per_frame_us(model, config, sessions, repeats: int) -> float:
 
 def measure(quick: bool = False) -> list[dict]:
     pipeline, config = fit_library(synthetic_behaviours(100, random_state=0))
-    lean = LeanModel.from_pipeline(pipeline)
+    lean = BehaviourModel.from_pipeline(pipeline)
     peer = _SklearnRoute(**{f: getattr(lean, f) for f in lean.__dataclass_fields__})
     object.__setattr__(peer, "pipeline", pipeline)
     sessions = [scripted_session(random_state=s)[0] for s in range(2 if quick else 5)]

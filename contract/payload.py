@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from recogniser.joints import JOINTS
-from recogniser.streaming import Decision
+from recogniser.types import Decision
 
 VERSION = 1
 _INDEX = {name: i for i, name in enumerate(JOINTS)}

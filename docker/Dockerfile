@@ -14,6 +14,8 @@ COPY contract contract
 COPY tracker tracker
 COPY sim sim
 COPY service service
+COPY evaluation evaluation
+COPY cli cli
 RUN pip install --no-cache-dir ".[sim,service]" \
     && useradd --create-home --uid 10001 pantomime
 

@@ -21,8 +21,8 @@ geometry of training features compensates for this"; it does not give the update
   0.998; the default 3 (about sqrt(k) for k = 9) sits between.
 
 Without compensation, ``predict_proba`` is the plain vote fractions. Either way the
-classifier is a scikit-learn estimator; :mod:`recogniser.lean` evaluates the same model in
-plain numpy for the per-frame stream.
+classifier is a scikit-learn estimator; :mod:`recogniser.model` holds the same model as arrays for
+the per-frame stream; both compute votes with :mod:`recogniser.kernel`.
 """
 
 from __future__ import annotations
@@ -31,10 +31,11 @@ from numbers import Integral, Real
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context
-from sklearn.neighbors import NearestNeighbors
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
+
+from . import kernel
 
 
 class BiasCompensatedKNN(ClassifierMixin, BaseEstimator):
@@ -106,20 +107,21 @@ class BiasCompensatedKNN(ClassifierMixin, BaseEstimator):
         self.training_features_ = X
         self.training_codes_ = codes
         self.k_ = min(self.n_neighbors, X.shape[0])
-        self._index = NearestNeighbors(n_neighbors=self.k_).fit(X)
 
-        # Leave-one-out votes: ask for k + 1 neighbours and drop each sample itself.
-        k_loo = min(self.k_ + 1, X.shape[0])
-        distance, neighbours = self._index.kneighbors(X, n_neighbors=k_loo)
-        not_self = neighbours != np.arange(X.shape[0])[:, None]
-        # Where duplicates make the sample not its own first neighbour, drop the last column.
-        keep = np.where(not_self.all(axis=1)[:, None], np.arange(k_loo) < k_loo - 1, not_self)
-        self.neighbour_distance_ = np.where(keep, distance, np.inf).min(axis=1)
+        # Leave-one-out votes: each sample's k nearest others (itself excluded).
+        n = X.shape[0]
+        k_loo = min(self.k_, n - 1)
         counts = np.zeros((n_classes, n_classes))
-        for sample in range(X.shape[0]):
-            votes = codes[neighbours[sample][keep[sample]]]
-            if votes.size:
-                counts[codes[sample]] += np.bincount(votes, minlength=n_classes) / votes.size
+        self.neighbour_distance_ = np.full(n, np.inf)
+        for start in range(0, n, 1024):
+            block = np.arange(start, min(start + 1024, n))
+            squared = kernel.squared_distances(X[block], X)
+            squared[np.arange(block.size), block] = np.inf
+            if k_loo == 0:
+                continue
+            self.neighbour_distance_[block] = np.sqrt(squared.min(axis=1))
+            loo = kernel.votes(kernel.nearest(squared, k_loo), codes, n_classes)
+            np.add.at(counts, codes[block], loo)
         counts += self.smoothing / n_classes
         rows = counts.sum(axis=1, keepdims=True)
         self.vote_likelihood_ = counts / np.where(rows > 0, rows, 1.0)
@@ -140,10 +142,9 @@ class BiasCompensatedKNN(ClassifierMixin, BaseEstimator):
         """Fractions ``(n, n_classes)`` of the k nearest training samples in each class."""
         check_is_fitted(self)
         X = validate_data(self, X, reset=False)
-        neighbours = self._index.kneighbors(X, return_distance=False)
-        codes = self.training_codes_[neighbours]
-        n_classes = len(self.classes_)
-        return (codes[..., None] == np.arange(n_classes)).mean(axis=1)
+        return kernel.knn_votes(
+            X, self.training_features_, self.training_codes_, self.k_, len(self.classes_)
+        )
 
     def predict_proba(self, X) -> np.ndarray:
         check_is_fitted(self)

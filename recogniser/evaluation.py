@@ -4,7 +4,7 @@ Everything here works on a collection ``X (n, d, l)`` with labels ``y (n,)`` (an
 leave-one-subject-out, ``subjects (n,)``) and on any scikit-learn estimator built by a
 factory (a zero-argument callable returning an unfitted estimator, so every fold starts
 from scratch). Results are plain dicts of numbers and lists, ready for JSON; printing,
-plots, files and progress bars live at the edge (:mod:`service.reports`).
+plots, files and progress bars live at the edge (:mod:`evaluation.reports`).
 
 Protocols
     * :func:`holdout_splits` -- a given train/test split (one split).
@@ -51,8 +51,8 @@ from sklearn.decomposition import NMF
 from sklearn.metrics import confusion_matrix
 from sklearn.model_selection import RepeatedStratifiedKFold, StratifiedKFold
 
-from .behaviours import NO_GESTURE
 from .features import CanonicalVariates, StackedPCA, VectorisedPCA, as_collection
+from .types import NO_GESTURE
 
 Split = tuple[np.ndarray, np.ndarray]
 EstimatorFactory = Callable[[], BaseEstimator]

@@ -34,6 +34,8 @@ from sklearn.utils._param_validation import Interval
 from sklearn.utils.extmath import svd_flip
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from . import kernel
+
 
 def as_collection(X: np.ndarray) -> np.ndarray:
     """Return X as ``(n, d, l)`` floats: a 2D ``(n, l)`` input becomes ``(n, 1, l)``."""
@@ -110,12 +112,7 @@ class StackedPCA(TransformerMixin, BaseEstimator):
 
     def transform(self, X):
         check_is_fitted(self)
-        X = _validated(self, X, reset=False)
-        if self.centre:
-            X = X - X.mean(axis=2, keepdims=True)
-        # y = U_1:m^T x for each trajectory: (m, l) @ (l, d) -> (m, d), flattened mode-major.
-        loadings = np.einsum("ml,ndl->nmd", self.components_, X)
-        return loadings.reshape(X.shape[0], -1)
+        return kernel.loadings(self.components_, _validated(self, X, reset=False), self.centre)
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()

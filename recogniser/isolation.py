@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .joints import HANDS
+from .types import Reason
 
 REFERENCE_JOINTS: tuple[str, ...] = ("torso", "neck")
 
@@ -86,11 +87,12 @@ def find_gesturing_part(
     one_hand: bool = False,
     other_raised_fraction: float | None = None,
     max_lateral: float = np.inf,
-) -> tuple[BodyPart | None, str]:
+) -> tuple[BodyPart | None, Reason]:
     """The candidate joint carrying the gesture in a window, and why there is none if not.
 
-    Reasons: ``"arms at rest"`` (no candidate raised), ``"outside gesture space"`` (raised
-    but not in front of the body), ``"both hands raised"`` (``one_hand`` and two raised).
+    Reasons (:class:`recogniser.types.Reason`): ``ARMS_AT_REST`` (no candidate raised),
+    ``OUTSIDE_GESTURE_SPACE`` (raised but not in front of the body), ``BOTH_HANDS_RAISED``
+    (``one_hand`` and two raised); ``CLASSIFIED`` when there is a winner.
 
     Parameters
     ----------
@@ -153,7 +155,7 @@ def find_gesturing_part(
         if best is None or entropy > best.entropy:
             best = BodyPart(name, path, entropy)
     if one_hand and qualified and n_raised > 1:
-        return None, "both hands raised"
+        return None, Reason.BOTH_HANDS_RAISED
     if best is None:
-        return None, "outside gesture space" if qualified else "arms at rest"
-    return best, ""
+        return None, Reason.OUTSIDE_GESTURE_SPACE if qualified else Reason.ARMS_AT_REST
+    return best, Reason.CLASSIFIED

@@ -5,7 +5,7 @@ Model (seed 3.5 and our additions, see ``docs/method-choices.md``):
 1. Frames go into a ring buffer (O(1) per frame, no allocation).
 2. Every ``hop`` seconds the last ``window`` seconds are classified: isolate the gesturing
    hand (:mod:`recogniser.isolation`), normalise it (:mod:`recogniser.normalise`), project
-   and vote (:class:`recogniser.lean.LeanModel`). The window's observation is a probability
+   and vote (:class:`recogniser.model.BehaviourModel`). The window's observation is a probability
    vector over the behaviours **plus** ``no_gesture``; it is all ``no_gesture`` when the arms
    are at rest, tracking is lost, the hand is outside the gesture space (not in front of
    the body, or both hands raised: mimes are one-handed), the hand moves faster than
@@ -25,69 +25,20 @@ The stream state lives here, outside the estimators (style rule 2).
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from .behaviours import NO_GESTURE
 from .isolation import REFERENCE_JOINTS, find_gesturing_part
-from .lean import LeanModel
+from .model import BehaviourModel
 from .normalise import body_yaw, normalise_path, rotate_about_vertical
 from .pipeline import RecogniserConfig
 from .resample import GapError, resample
+from .types import NO_GESTURE, Decision, Reason, StreamStats
+from .voting import HanningVote
 
 # Joints the stream keeps; others in incoming frames are ignored.
 _SHOULDERS = ("shoulder_left", "shoulder_right")
-
-
-@dataclass(frozen=True)
-class Decision:
-    """What the stream concludes after one window.
-
-    Attributes
-    ----------
-    time : float
-        Time of the newest frame in the window (seconds, the frames' clock).
-    behaviour : str
-        The current behaviour after this window, or ``"no_gesture"``.
-    candidate : str
-        The leader of the weighted vote at this window (may not yet be current).
-    probabilities : dict
-        Weighted vote per behaviour and ``no_gesture`` (sums to 1).
-    window_start, window_end : float
-        The classified span.
-    changed : bool
-        True when ``behaviour`` differs from the previous decision's.
-    joint : str or None
-        The isolated body part, if any.
-    reason : str
-        Why the window itself was no gesture (``""`` if it was classified).
-    """
-
-    time: float
-    behaviour: str
-    candidate: str
-    probabilities: dict[str, float]
-    window_start: float
-    window_end: float
-    changed: bool
-    joint: str | None = None
-    reason: str = ""
-
-    @property
-    def confidence(self) -> float:
-        return self.probabilities[self.behaviour]
-
-
-@dataclass
-class StreamStats:
-    frames: int = 0
-    rejected_frames: int = 0  # out of order, duplicated, malformed
-    windows: int = 0
-    decisions_changed: int = 0
-    reasons: dict[str, int] = field(default_factory=dict)
 
 
 class DecisionMaker:
@@ -95,7 +46,7 @@ class DecisionMaker:
 
     Parameters
     ----------
-    model : LeanModel
+    model : BehaviourModel
         Fitted on a behaviour library.
     config : RecogniserConfig
     joint_names : sequence of str
@@ -106,7 +57,7 @@ class DecisionMaker:
 
     def __init__(
         self,
-        model: LeanModel,
+        model: BehaviourModel,
         config: RecogniserConfig,
         joint_names: Sequence[str],
         max_rate: float = 120.0,
@@ -126,11 +77,15 @@ class DecisionMaker:
         self._count = 0
         self._last_time = -np.inf
         self._next_window = -np.inf
-        self._history: deque[np.ndarray] = deque(maxlen=config.votes)
-        self._weights = np.hanning(config.votes + 2)[1:-1]
-        self._current = NO_GESTURE
-        self._pending: str | None = None
-        self._pending_since = 0.0
+        self.vote = HanningVote(
+            self.labels,
+            NO_GESTURE,
+            config.votes,
+            config.enter_threshold,
+            config.exit_threshold,
+            config.dwell,
+            dict(config.behaviour_dwell),
+        )
         self._no_gesture = np.zeros(len(self.labels))
         self._no_gesture[-1] = 1.0
         self._shoulders = (
@@ -146,13 +101,11 @@ class DecisionMaker:
         self._novelty_limit = model.typical_distance * np.array(
             [factors.get(c, config.novelty_factor) for c in model.classes], dtype=float
         )
-        dwell = dict(config.behaviour_dwell)
-        self._dwell = {label: dwell.get(label, config.dwell) for label in self.labels}
         self.stats = StreamStats()
 
     @property
     def behaviour(self) -> str:
-        return self._current
+        return self.vote.current
 
     @property
     def last_time(self) -> float:
@@ -185,14 +138,14 @@ class DecisionMaker:
         end = self._head + self._capacity
         return self._times[end - self._count : end], self._positions[end - self._count : end]
 
-    def _observe(self, now: float) -> tuple[np.ndarray, str | None, str]:
+    def _observe(self, now: float) -> tuple[np.ndarray, str | None, Reason]:
         """The window's probability vector over ``labels``, its joint, and a no-gesture reason."""
         config = self.config
         times, positions = self._recent()
         first = np.searchsorted(times, now - config.window)
         times, positions = times[first:], positions[first:]
         if now - times[0] < config.min_coverage * config.window:
-            return self._no_gesture, None, "warming up"
+            return self._no_gesture, None, Reason.WARMING_UP
         yaw = 0.0
         if self._shoulders is not None:
             yaw = body_yaw(positions[:, self._shoulders[0]], positions[:, self._shoulders[1]])
@@ -211,7 +164,7 @@ class DecisionMaker:
         if part is None:
             tracked = ~np.isnan(positions[..., 0]).any(axis=1)
             if tracked.mean() < config.min_coverage:
-                reason = "tracking lost"
+                reason = Reason.TRACKING_LOST
             return self._no_gesture, None, reason
         try:
             resampled = resample(
@@ -223,57 +176,43 @@ class DecisionMaker:
                 max_gap=config.max_gap,
             )
         except GapError:
-            return self._no_gesture, part.joint, "tracking lost"
+            return self._no_gesture, part.joint, Reason.TRACKING_LOST
         if self._speed_lag and config.max_speed < np.inf:
             step = resampled[self._speed_lag :] - resampled[: -self._speed_lag]
             speed = np.sqrt((step**2).sum(axis=1)).max() / (self._speed_lag * self._sample_dt)
             if speed > config.max_speed:
-                return self._no_gesture, part.joint, "too fast"
+                return self._no_gesture, part.joint, Reason.TOO_FAST
         path = normalise_path(resampled, config.human_scale_floor, config.origin)
-        posterior, _ = self.model.posteriors(path[None])
-        leader = int(np.argmax(posterior[0]))
-        if self.model.class_distances(path[None])[0, leader] > self._novelty_limit[leader]:
-            return self._no_gesture, part.joint, "unlike any behaviour"
-        return np.append(posterior[0], 0.0), part.joint, ""
+        scores = self.model.score(path[None])
+        leader = int(np.argmax(scores.posterior[0]))
+        if scores.nearest[0, leader] > self._novelty_limit[leader]:
+            return self._no_gesture, part.joint, Reason.UNLIKE_ANY_BEHAVIOUR
+        return np.append(scores.posterior[0], 0.0), part.joint, Reason.CLASSIFIED
 
     def _decide(self, now: float) -> Decision:
-        config = self.config
         observation, joint, reason = self._observe(now)
         self.stats.windows += 1
         if reason:
             self.stats.reasons[reason] = self.stats.reasons.get(reason, 0) + 1
-        self._history.append(observation)
-        weights = self._weights[-len(self._history) :]
-        weighted = weights @ np.asarray(self._history) / weights.sum()
-        leader = self.labels[int(np.argmax(weighted))]
-        previous = self._current
-        index = {label: i for i, label in enumerate(self.labels)}
-        if self._current != NO_GESTURE and weighted[index[self._current]] < config.exit_threshold:
-            self._current = NO_GESTURE
-        if leader != self._current and weighted[index[leader]] >= config.enter_threshold:
-            if self._pending != leader:
-                self._pending, self._pending_since = leader, now
-            if now - self._pending_since >= self._dwell[leader] - 1e-9:
-                self._current, self._pending = leader, None
-        else:
-            self._pending = None
-        changed = self._current != previous
-        self.stats.decisions_changed += int(changed)
+        vote = self.vote.update(now, observation)
+        self.stats.decisions_changed += int(vote.changed)
         return Decision(
             time=now,
-            behaviour=self._current,
-            candidate=leader,
-            probabilities={label: float(p) for label, p in zip(self.labels, weighted, strict=True)},
-            window_start=now - config.window,
+            behaviour=vote.current,
+            candidate=vote.leader,
+            probabilities={
+                label: float(p) for label, p in zip(self.labels, vote.weighted, strict=True)
+            },
+            window_start=now - self.config.window,
             window_end=now,
-            changed=changed,
+            changed=vote.changed,
             joint=joint,
             reason=reason,
         )
 
 
 def run_stream(
-    track, model: LeanModel, config: RecogniserConfig
+    track, model: BehaviourModel, config: RecogniserConfig
 ) -> tuple[list[Decision], DecisionMaker]:
     """Feed a recorded track frame by frame through a fresh :class:`DecisionMaker`."""
     stream = DecisionMaker(model, config, track.joint_names)

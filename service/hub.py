@@ -21,9 +21,10 @@ from dataclasses import dataclass, field
 from contract.keys import check_user
 from contract.payload import PayloadError, decode_frame
 from recogniser.joints import JOINTS
-from recogniser.lean import LeanModel
+from recogniser.model import BehaviourModel
 from recogniser.pipeline import RecogniserConfig
-from recogniser.streaming import Decision, DecisionMaker
+from recogniser.streaming import DecisionMaker
+from recogniser.types import Decision
 
 USER_POSITION_MAX_AGE_S = 1.0  # tracker seconds a reported user position stays current
 
@@ -49,7 +50,7 @@ class HubMetrics:
 class StreamHub:
     """Route joint frames to per-user decision makers and keep their current decisions."""
 
-    def __init__(self, model: LeanModel, config: RecogniserConfig, max_users: int = 64):
+    def __init__(self, model: BehaviourModel, config: RecogniserConfig, max_users: int = 64):
         self.model = model
         self.config = config
         self.max_users = max_users

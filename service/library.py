@@ -8,9 +8,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from recogniser.behaviours import synthetic_behaviours
-from recogniser.lean import LeanModel
+from recogniser.model import BehaviourModel
 from recogniser.pipeline import RecogniserConfig, fit_library
+from recogniser.synthetic_flights import synthetic_behaviours
 from recogniser.track import JointTrack
 
 SYNTHETIC = "synthetic"
@@ -38,7 +38,7 @@ def load_library(
 
 def train(
     spec: str = SYNTHETIC, config: RecogniserConfig | None = None, seed: int = 0
-) -> tuple[LeanModel, RecogniserConfig]:
+) -> tuple[BehaviourModel, RecogniserConfig]:
     """Fit the recogniser on a library and return the stream's lean model with its config."""
     pipeline, config = fit_library(load_library(spec, seed=seed), config)
-    return LeanModel.from_pipeline(pipeline), config
+    return BehaviourModel.from_pipeline(pipeline), config

@@ -18,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from recogniser.lean import LeanModel
+from contract.session import make_config
+from recogniser.model import BehaviourModel
 from recogniser.pipeline import RecogniserConfig
 
 from .drone import Drone, DroneSettings, Intent
@@ -26,7 +27,7 @@ from .hub import StreamHub
 from .library import train
 from .safety import SafetyGate, SafetySettings
 from .settings import ServiceSettings
-from .zenoh_bridge import ZenohBridge, make_config
+from .zenoh_bridge import ZenohBridge
 
 TICK_S = 0.2  # how often stalled streams are checked
 
@@ -39,7 +40,7 @@ class Service:
     def __init__(
         self,
         settings: ServiceSettings,
-        model: LeanModel | None = None,
+        model: BehaviourModel | None = None,
         config: RecogniserConfig | None = None,
     ):
         self.settings = settings

@@ -20,20 +20,6 @@ from contract.payload import decision_to_dict
 from .hub import StreamHub
 
 
-def make_config(
-    mode: str = "peer", listen: list[str] | None = None, connect: list[str] | None = None
-) -> zenoh.Config:
-    """A Zenoh config with explicit endpoints and multicast scouting off."""
-    config = zenoh.Config()
-    config.insert_json5("mode", json.dumps(mode))
-    config.insert_json5("scouting/multicast/enabled", "false")
-    if listen:
-        config.insert_json5("listen/endpoints", json.dumps(listen))
-    if connect:
-        config.insert_json5("connect/endpoints", json.dumps(connect))
-    return config
-
-
 class ZenohBridge:
     """Declares the subscriber, publisher side and queryable for a :class:`StreamHub`.
 

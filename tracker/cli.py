@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     import zenoh
 
-    from service.zenoh_bridge import make_config
+    from contract.session import make_config
 
     from .publish import publish_tracks
 
@@ -119,7 +119,7 @@ def _load(args: argparse.Namespace) -> list:
 
 def _read(args: argparse.Namespace) -> list:
     if args.scripted is not None:
-        from recogniser.behaviours import BEHAVIOURS
+        from recogniser.types import BEHAVIOURS
 
         from .scripted_mime import scripted_session
 

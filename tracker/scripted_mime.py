@@ -116,7 +116,7 @@ def scripted_session(
     Parameters
     ----------
     behaviours : sequence of str
-        Mimes to perform, in order (each from :data:`recogniser.behaviours.BEHAVIOURS`).
+        Mimes to perform, in order (each from :data:`recogniser.synthetic_flights.BEHAVIOURS`).
     rate : float
         Nominal frames per second.
     idle : (float, float)

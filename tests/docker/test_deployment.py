@@ -24,8 +24,8 @@ import pytest
 
 yaml = pytest.importorskip("yaml")
 
-from recogniser.behaviours import BEHAVIOURS  # noqa: E402
-from service.cli import SUBCOMMANDS  # noqa: E402
+from cli.main import SUBCOMMANDS  # noqa: E402
+from recogniser.types import BEHAVIOURS  # noqa: E402
 from service.settings import load_settings  # noqa: E402
 from service.testing import free_tcp_port, poll_until  # noqa: E402
 from sim.testing import free_udp_port  # noqa: E402
@@ -114,7 +114,7 @@ def _start(argv: list[str], env: dict, log: Path) -> subprocess.Popen:
     """Start ``pantomime ARGV``; its output goes to ``log`` (a pipe could fill and block it)."""
     with open(log, "w") as out:
         return subprocess.Popen(
-            [sys.executable, "-m", "service.cli", *argv],
+            [sys.executable, "-m", "cli", *argv],
             env=env,
             stdout=out,
             stderr=subprocess.STDOUT,

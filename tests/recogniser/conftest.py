@@ -2,9 +2,9 @@
 
 import pytest
 
-from recogniser.behaviours import synthetic_behaviours
-from recogniser.lean import LeanModel
+from recogniser.model import BehaviourModel
 from recogniser.pipeline import RecogniserConfig, fit_library
+from recogniser.synthetic_flights import synthetic_behaviours
 
 
 @pytest.fixture(scope="session")
@@ -19,5 +19,5 @@ def fitted(library):
 
 
 @pytest.fixture(scope="session")
-def lean_model(fitted):
-    return LeanModel.from_pipeline(fitted[0])
+def model(fitted):
+    return BehaviourModel.from_pipeline(fitted[0])

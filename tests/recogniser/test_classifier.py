@@ -5,7 +5,7 @@ import pytest
 from sklearn.metrics import balanced_accuracy_score, recall_score
 
 from recogniser.classifier import BiasCompensatedKNN
-from recogniser.lean import LeanModel
+from recogniser.model import BehaviourModel
 from recogniser.pipeline import prepare_flights
 
 
@@ -58,15 +58,43 @@ def test_priors_are_validated():
         BiasCompensatedKNN(1, priors=[1.0, -1.0]).fit(X, ["a", "b"])
 
 
-def test_lean_model_agrees_with_the_estimator(fitted, library):
+def test_behaviour_model_agrees_with_the_estimator(fitted, library):
     pipeline, config = fitted
-    lean = LeanModel.from_pipeline(pipeline)
+    model = BehaviourModel.from_pipeline(pipeline)
     rng = np.random.default_rng(7)
     X = prepare_flights(library[::7], config) + rng.normal(
         0, 0.05, (len(library[::7]), 3, config.length)
     )
-    expected = pipeline.predict_proba(X)
-    got, distance = lean.posteriors(np.transpose(X, (0, 2, 1)))
-    np.testing.assert_allclose(got, expected, atol=1e-12)
-    assert list(lean.classes) == list(pipeline.classes_)
-    assert (distance >= 0).all()
+    scores = model.score(np.transpose(X, (0, 2, 1)))
+    np.testing.assert_allclose(scores.posterior, pipeline.predict_proba(X), atol=1e-12)
+    assert list(model.classes) == list(pipeline.classes_)
+    # The novelty distances are the plain Euclidean distances to each class's nearest flight.
+    features = pipeline.named_steps["features"].transform(X)
+    codes = model.training_codes
+    for c in range(len(model.classes)):
+        members = model.training_features[codes == c]
+        expected = np.linalg.norm(features[:, None, :] - members[None], axis=2).min(axis=1)
+        np.testing.assert_allclose(scores.nearest[:, c], expected, atol=1e-9)
+
+
+def test_bias_compensation_on_an_example_worked_by_hand():
+    """Four points on a line, k = 1, n_eff = 3, smoothing 1, uniform priors.
+
+    Leave-one-out nearest neighbours: 0.0 -> 1.0 (a), 1.0 -> 0.0 (a, 1 < 1.5),
+    2.5 -> 1.0 (a, 1.5 < 2), 4.5 -> 2.5 (b). Counts: a [2, 0], b [1, 1]; plus 0.5 each:
+    P(j | a) = [5/6, 1/6], P(j | b) = [1/2, 1/2].
+    A query whose neighbour is an a: P(a | o) = (5/6)^3 / ((5/6)^3 + (1/2)^3) = 125/152.
+    A query whose neighbour is a b: P(b | o) = (1/2)^3 / ((1/6)^3 + (1/2)^3) = 27/28.
+    """
+    X = np.array([[0.0], [1.0], [2.5], [4.5]])
+    knn = BiasCompensatedKNN(n_neighbors=1, smoothing=1.0, effective_votes=3.0)
+    knn.fit(X, ["a", "a", "b", "b"])
+    np.testing.assert_allclose(knn.vote_likelihood_, [[5 / 6, 1 / 6], [1 / 2, 1 / 2]])
+    np.testing.assert_allclose(knn.neighbour_distance_, [1.0, 1.0, 1.5, 2.0])
+    posterior = knn.predict_proba([[0.2], [4.0]])
+    np.testing.assert_allclose(posterior[0], [125 / 152, 27 / 152])
+    np.testing.assert_allclose(posterior[1], [1 / 28, 27 / 28])
+    # Plain voting says 1.0 for both; compensated, an "a" vote is the weaker evidence
+    # because b samples often have a neighbours too.
+    plain = BiasCompensatedKNN(n_neighbors=1, compensate=False).fit(X, ["a", "a", "b", "b"])
+    np.testing.assert_allclose(plain.predict_proba([[0.2], [4.0]]), [[1, 0], [0, 1]])

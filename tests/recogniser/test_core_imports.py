@@ -5,12 +5,27 @@ scikit-learn itself may load pandas when it is installed, which is not the core'
 """
 
 import ast
-import sys
 from pathlib import Path
 
 import recogniser
 
 ALLOWED = {"numpy", "scipy", "sklearn", "recogniser"}
+# The standard library the core needs: data structures and typing, and one clock (the
+# evaluation reports fit and predict times). Nothing that reads or writes files, sockets,
+# processes or the environment.
+STDLIB_ALLOWED = {
+    "__future__",
+    "abc",
+    "collections",
+    "dataclasses",
+    "enum",
+    "functools",
+    "itertools",
+    "math",
+    "numbers",
+    "time",
+    "typing",
+}
 
 
 def _imported_packages(path: Path) -> set[str]:
@@ -27,14 +42,21 @@ def test_recogniser_imports_only_numpy_scipy_and_scikit_learn():
     sources = sorted(Path(recogniser.__file__).parent.rglob("*.py"))
     assert len(sources) >= 10
     for source in sources:
-        foreign = _imported_packages(source) - ALLOWED - set(sys.stdlib_module_names)
+        foreign = _imported_packages(source) - ALLOWED - STDLIB_ALLOWED
         assert not foreign, f"{source.name} imports {sorted(foreign)}"
 
 
 def test_the_check_catches_a_foreign_import(tmp_path):
     module = tmp_path / "bad.py"
-    module.write_text("import zenoh\nfrom matplotlib import pyplot\nimport numpy as np\n")
-    assert _imported_packages(module) - ALLOWED - set(sys.stdlib_module_names) == {
+    module.write_text(
+        "import zenoh\nfrom matplotlib import pyplot\nimport numpy as np\n"
+        "import os\nfrom pathlib import Path\nimport json, socket\nfrom collections import deque\n"
+    )
+    assert _imported_packages(module) - ALLOWED - STDLIB_ALLOWED == {
         "zenoh",
         "matplotlib",
+        "os",
+        "pathlib",
+        "json",
+        "socket",
     }

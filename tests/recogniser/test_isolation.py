@@ -1,7 +1,8 @@
 import numpy as np
+import pytest
 
 from recogniser.isolation import differential_entropy, isolate_body_part
-from recogniser.joints import JOINTS
+from recogniser.joints import HANDS, JOINTS
 from recogniser.normalise import body_yaw, normalise_path, rotate_about_vertical
 from tracker.scripted_mime import scripted_session
 
@@ -32,14 +33,20 @@ def test_a_raised_still_hand_is_a_winner_for_hover():
     assert part is not None and part.joint == "hand_right"
 
 
-def test_the_moving_raised_hand_beats_the_still_raised_hand():
-    positions = _still_person(raised_right=True)
+@pytest.mark.parametrize("candidates", [HANDS, HANDS[::-1]])
+@pytest.mark.parametrize("moving", HANDS)
+def test_the_moving_raised_hand_beats_the_still_raised_hand(moving, candidates):
+    """Whichever hand moves, and wherever it is in the candidate list, it wins."""
+    still = HANDS[1 - HANDS.index(moving)]
+    positions = _still_person()
     t = np.linspace(0, 2 * np.pi, len(positions))
     torso = positions[:, JOINTS.index("torso")]
-    positions[:, JOINTS.index("hand_left")] = torso + np.column_stack(
+    positions[:, JOINTS.index(still)] = torso + np.array([-0.15, 0.25, 0.3])
+    positions[:, JOINTS.index(moving)] = torso + np.column_stack(
         [0.15 + 0.2 * np.cos(t), 0.25 + 0 * t, 0.3 + 0.2 * np.sin(t)]
     )
-    assert isolate_body_part(positions, JOINTS).joint == "hand_left"
+    part = isolate_body_part(positions, JOINTS, candidates)
+    assert part is not None and part.joint == moving
 
 
 def test_whole_body_sway_cancels_relative_to_the_torso():

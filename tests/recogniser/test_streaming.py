@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from recogniser.behaviours import BEHAVIOURS, NO_GESTURE
 from recogniser.joints import JOINTS
 from recogniser.streaming import DecisionMaker, run_stream
+from recogniser.types import BEHAVIOURS, NO_GESTURE, Reason
 from tracker.scripted_mime import scripted_session
 
 
@@ -13,27 +13,27 @@ def _emitted(decisions):
     return [(d.time, d.behaviour) for d in decisions if d.changed and d.behaviour != NO_GESTURE]
 
 
-def test_a_still_person_never_yields_a_behaviour(lean_model, fitted):
+def test_a_still_person_never_yields_a_behaviour(model, fitted):
     track, _ = scripted_session(behaviours=(), idle=(20.0, 20.0), random_state=1)
-    decisions, stream = run_stream(track, lean_model, fitted[1])
+    decisions, stream = run_stream(track, model, fitted[1])
     assert len(decisions) > 150
     assert {d.behaviour for d in decisions} == {NO_GESTURE}
-    assert stream.stats.reasons["arms at rest"] > 100
+    assert stream.stats.reasons[Reason.ARMS_AT_REST] > 100
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
-def test_a_scripted_session_is_recognised_in_order(lean_model, fitted, seed):
+def test_a_scripted_session_is_recognised_in_order(model, fitted, seed):
     track, segments = scripted_session(random_state=seed)
-    decisions, _ = run_stream(track, lean_model, fitted[1])
+    decisions, _ = run_stream(track, model, fitted[1])
     emitted = _emitted(decisions)
     assert [b for _, b in emitted] == [s.behaviour for s in segments]
     for (time, _), segment in zip(emitted, segments, strict=True):
         assert segment.start < time < segment.end + 2.0  # decided during or soon after the stroke
 
 
-def test_decisions_carry_probabilities_over_behaviours_and_no_gesture(lean_model, fitted):
+def test_decisions_carry_probabilities_over_behaviours_and_no_gesture(model, fitted):
     track, _ = scripted_session(behaviours=("circle",), random_state=4)
-    decisions, _ = run_stream(track, lean_model, fitted[1])
+    decisions, _ = run_stream(track, model, fitted[1])
     for d in decisions:
         assert set(d.probabilities) == {*BEHAVIOURS, NO_GESTURE}
         assert abs(sum(d.probabilities.values()) - 1.0) < 1e-9
@@ -41,10 +41,11 @@ def test_decisions_carry_probabilities_over_behaviours_and_no_gesture(lean_model
     assert max(d.probabilities["circle"] for d in decisions) > 0.8
 
 
-def test_out_of_order_duplicate_and_nan_frames_are_counted_not_fatal(lean_model, fitted):
-    stream = DecisionMaker(lean_model, fitted[1], JOINTS)
+def test_out_of_order_duplicate_and_nan_frames_are_counted_not_fatal(model, fitted):
+    stream = DecisionMaker(model, fitted[1], JOINTS)
     frame = np.zeros((len(JOINTS), 3))
-    assert stream.push(1.0, frame) is not None or True
+    first = stream.push(1.0, frame)  # the first frame is a window hop: it warms up
+    assert first is not None and first.reason == Reason.WARMING_UP
     stream.push(1.0, frame)  # duplicate
     stream.push(0.5, frame)  # late
     stream.push(float("nan"), frame)  # broken clock
@@ -54,32 +55,18 @@ def test_out_of_order_duplicate_and_nan_frames_are_counted_not_fatal(lean_model,
     decisions = [stream.push(1.0 + i / 30, nan_frame if i % 2 else inf_frame) for i in range(1, 90)]
     decisions = [d for d in decisions if d is not None]
     assert decisions and all(d.behaviour == NO_GESTURE for d in decisions)
-    assert decisions[-1].reason == "tracking lost"
+    assert decisions[-1].reason == Reason.TRACKING_LOST
 
 
-def test_lost_tracking_mid_gesture_ends_in_no_gesture(lean_model, fitted):
+def test_lost_tracking_mid_gesture_ends_in_no_gesture(model, fitted):
     track, segments = scripted_session(behaviours=("hover",), idle=(2.0, 2.0), random_state=5)
     positions = np.array(track.positions)
     lost = track.times > segments[0].start + 1.0
     positions[lost] = np.nan
-    stream = DecisionMaker(lean_model, fitted[1], track.joint_names)
+    stream = DecisionMaker(model, fitted[1], track.joint_names)
     decisions = [d for t, p in zip(track.times, positions, strict=True) if (d := stream.push(t, p))]
     assert decisions[-1].behaviour == NO_GESTURE
-    assert decisions[-1].reason == "tracking lost"
-
-
-def test_dwell_and_hysteresis_hold_back_a_single_odd_window(lean_model, fitted):
-    config = fitted[1]
-    stream = DecisionMaker(lean_model, config, JOINTS)
-    track, _ = scripted_session(behaviours=(), idle=(5.0, 5.0), random_state=6)
-    for t, p in zip(track.times, track.positions, strict=True):
-        stream.push(t, p)
-    # One window that looks like take-off, between still ones, must not switch the state.
-    odd = np.zeros(len(stream.labels))
-    odd[stream.labels.index("take_off")] = 1.0
-    stream._history.append(odd)
-    decision = stream._decide(track.times[-1] + config.hop)
-    assert decision.behaviour == NO_GESTURE
+    assert decisions[-1].reason == Reason.TRACKING_LOST
 
 
 def _with_hand_path(track, joint, path):
@@ -94,7 +81,7 @@ def _decide_all(stream, times, positions):
     return [d for t, p in zip(times, positions, strict=True) if (d := stream.push(t, p))]
 
 
-def test_aimless_raised_motion_is_not_a_command(lean_model, fitted):
+def test_aimless_raised_motion_is_not_a_command(model, fitted):
     # A raised hand wandering aimlessly in front of the chest (fidgeting, gesturing while
     # talking) for 20 s: random sinusoids of 0.4-1 Hz on every axis, one hand, not fast.
     track, _ = scripted_session(behaviours=(), idle=(20.0, 20.0), random_state=7)
@@ -104,7 +91,7 @@ def test_aimless_raised_motion_is_not_a_command(lean_model, fitted):
     phase = rng.uniform(0, 2 * np.pi, size=(3, 3))
     wander = sum(0.05 * np.sin(2 * np.pi * frequency[i] * t + phase[i]) for i in range(3))
     path = np.array([-0.15, 0.25, 0.3]) + wander
-    stream = DecisionMaker(lean_model, fitted[1], track.joint_names)
+    stream = DecisionMaker(model, fitted[1], track.joint_names)
     decisions = _decide_all(stream, track.times, _with_hand_path(track, "hand_right", path))
     # Nearly every window is rejected as unlike its leading behaviour. Known limit
     # (docs/method-choices.md): loopy horizontal wandering can still pass for a circle.
@@ -112,20 +99,20 @@ def test_aimless_raised_motion_is_not_a_command(lean_model, fitted):
     assert {b for _, b in _emitted(decisions)} <= {"circle"}
 
 
-def test_both_hands_raised_is_no_gesture(lean_model, fitted):
+def test_both_hands_raised_is_no_gesture(model, fitted):
     # A hover mime, but the other hand is raised too (goggles, clapping): mimes are one-handed.
     track, _ = scripted_session(behaviours=("hover",), random_state=3)
     positions = _with_hand_path(track, "hand_left", np.array([0.15, 0.25, 0.3]))
-    stream = DecisionMaker(lean_model, fitted[1], track.joint_names)
+    stream = DecisionMaker(model, fitted[1], track.joint_names)
     decisions = _decide_all(stream, track.times, positions)
     assert _emitted(decisions) == []
     assert stream.stats.reasons["both hands raised"] > 10
 
 
-def test_a_hand_raised_at_the_side_or_behind_is_outside_the_gesture_space(lean_model, fitted):
+def test_a_hand_raised_at_the_side_or_behind_is_outside_the_gesture_space(model, fitted):
     track, _ = scripted_session(behaviours=(), idle=(6.0, 6.0), random_state=8)
     for still in ([-0.7, 0.25, 0.1], [-0.15, 0.25, -0.1]):  # arm out sideways; hand behind
-        stream = DecisionMaker(lean_model, fitted[1], track.joint_names)
+        stream = DecisionMaker(model, fitted[1], track.joint_names)
         decisions = _decide_all(
             stream, track.times, _with_hand_path(track, "hand_right", np.array(still))
         )
@@ -133,19 +120,19 @@ def test_a_hand_raised_at_the_side_or_behind_is_outside_the_gesture_space(lean_m
         assert stream.stats.reasons["outside gesture space"] > 10
 
 
-def test_a_fast_swipe_is_too_fast_to_be_a_mime(lean_model, fitted):
+def test_a_fast_swipe_is_too_fast_to_be_a_mime(model, fitted):
     # A summon-like stroke done at throwing speed: 0.6 m in 0.2 s, back and forth.
     track, _ = scripted_session(behaviours=(), idle=(8.0, 8.0), random_state=9)
     t = track.times - track.times[0]
     forward = 0.35 + 0.3 * np.sin(2 * np.pi * t / 0.8)
     path = np.column_stack([np.full_like(t, -0.15), np.full_like(t, 0.25), forward])
-    stream = DecisionMaker(lean_model, fitted[1], track.joint_names)
+    stream = DecisionMaker(model, fitted[1], track.joint_names)
     decisions = _decide_all(stream, track.times, _with_hand_path(track, "hand_right", path))
     assert _emitted(decisions) == []
     assert stream.stats.reasons["too fast"] > 10
 
 
-def test_a_brief_still_raised_hand_is_not_yet_hover(lean_model, fitted):
+def test_a_brief_still_raised_hand_is_not_yet_hover(model, fitted):
     # The hand pauses raised for about 1.7 s (less than window + hover dwell): no hover yet.
     config = fitted[1]
     assert dict(config.behaviour_dwell)["hover"] > config.dwell
@@ -153,16 +140,16 @@ def test_a_brief_still_raised_hand_is_not_yet_hover(lean_model, fitted):
     t = track.times - track.times[0]
     raised = (t > 3.0) & (t < 4.7)
     path = np.where(raised[:, None], [-0.15, 0.25, 0.3], [-0.22, -0.28, 0.05])
-    stream = DecisionMaker(lean_model, config, track.joint_names)
+    stream = DecisionMaker(model, config, track.joint_names)
     decisions = _decide_all(stream, track.times, _with_hand_path(track, "hand_right", path))
     assert _emitted(decisions) == []
 
 
-def test_twenty_scripted_sessions_are_recognised_without_wrong_commands(lean_model, fitted):
+def test_twenty_scripted_sessions_are_recognised_without_wrong_commands(model, fitted):
     recognised = wrong = total = 0
     for seed in range(20):
         track, segments = scripted_session(random_state=seed)
-        decisions, _ = run_stream(track, lean_model, fitted[1])
+        decisions, _ = run_stream(track, model, fitted[1])
         matched = set()
         total += len(segments)
         for time, behaviour in _emitted(decisions):

@@ -10,13 +10,13 @@ zenoh = pytest.importorskip("zenoh")
 
 from contract import keys  # noqa: E402
 from contract.payload import encode_frame  # noqa: E402
-from recogniser.behaviours import synthetic_behaviours  # noqa: E402
-from recogniser.lean import LeanModel  # noqa: E402
+from contract.session import make_config  # noqa: E402
+from recogniser.model import BehaviourModel  # noqa: E402
 from recogniser.pipeline import fit_library  # noqa: E402
+from recogniser.synthetic_flights import synthetic_behaviours  # noqa: E402
 from service.main import serving  # noqa: E402
 from service.settings import ServiceSettings  # noqa: E402
 from service.testing import loopback_endpoint  # noqa: E402
-from service.zenoh_bridge import make_config  # noqa: E402
 from tracker.publish import drain  # noqa: E402
 from tracker.scripted_mime import scripted_session  # noqa: E402
 
@@ -26,7 +26,7 @@ TOKEN = "test-token-123"
 @pytest.fixture(scope="module")
 def model():
     pipeline, config = fit_library(synthetic_behaviours(60, random_state=0))
-    return {"model": LeanModel.from_pipeline(pipeline), "config": config}
+    return {"model": BehaviourModel.from_pipeline(pipeline), "config": config}
 
 
 USER_NED = (6.0, -2.0, 0.0)

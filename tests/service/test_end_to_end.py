@@ -16,13 +16,13 @@ zenoh = pytest.importorskip("zenoh")
 pytest.importorskip("mavsdk")
 
 from contract import keys  # noqa: E402
-from recogniser.behaviours import synthetic_behaviours  # noqa: E402
-from recogniser.lean import LeanModel  # noqa: E402
+from contract.session import make_config  # noqa: E402
+from recogniser.model import BehaviourModel  # noqa: E402
 from recogniser.pipeline import fit_library  # noqa: E402
+from recogniser.synthetic_flights import synthetic_behaviours  # noqa: E402
 from service.main import serving  # noqa: E402
 from service.settings import ServiceSettings  # noqa: E402
 from service.testing import loopback_endpoint, poll_until_async  # noqa: E402
-from service.zenoh_bridge import make_config  # noqa: E402
 from sim import SimSettings, running  # noqa: E402
 from sim.testing import free_udp_port  # noqa: E402
 from tracker.publish import publish_tracks  # noqa: E402
@@ -40,7 +40,7 @@ def _publish_real_time(endpoint: str, user: str, track) -> None:
 
 def test_a_mimed_take_off_flies_the_vehicle_and_the_gates_hold(tmp_path):
     pipeline, config = fit_library(synthetic_behaviours(60, random_state=0))
-    model = LeanModel.from_pipeline(pipeline)
+    model = BehaviourModel.from_pipeline(pipeline)
     endpoint = loopback_endpoint()
     take_off, _ = scripted_session(("take_off",), idle=(1.0, 1.5), random_state=2)
     land, _ = scripted_session(("land",), idle=(1.0, 1.5), random_state=3)

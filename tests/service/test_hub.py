@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from contract.payload import decision_to_dict, encode_frame
-from recogniser.behaviours import synthetic_behaviours
 from recogniser.joints import JOINTS
-from recogniser.lean import LeanModel
+from recogniser.model import BehaviourModel
 from recogniser.pipeline import fit_library
+from recogniser.synthetic_flights import synthetic_behaviours
 from service.hub import USER_POSITION_MAX_AGE_S, StreamHub
 from tracker.scripted_mime import scripted_session
 
@@ -19,7 +19,7 @@ from tracker.scripted_mime import scripted_session
 @pytest.fixture(scope="module")
 def model():
     pipeline, config = fit_library(synthetic_behaviours(40, random_state=0))
-    return LeanModel.from_pipeline(pipeline), config
+    return BehaviourModel.from_pipeline(pipeline), config
 
 
 def still(t: float, user_ned=None) -> bytes:

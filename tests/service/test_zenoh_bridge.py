@@ -11,19 +11,20 @@ zenoh = pytest.importorskip("zenoh")
 
 from contract import keys  # noqa: E402
 from contract.payload import encode_frame  # noqa: E402
-from recogniser.behaviours import synthetic_behaviours  # noqa: E402
-from recogniser.lean import LeanModel  # noqa: E402
+from contract.session import make_config  # noqa: E402
+from recogniser.model import BehaviourModel  # noqa: E402
 from recogniser.pipeline import fit_library  # noqa: E402
+from recogniser.synthetic_flights import synthetic_behaviours  # noqa: E402
 from service.hub import StreamHub  # noqa: E402
 from service.testing import loopback_endpoint, poll_until  # noqa: E402
-from service.zenoh_bridge import ZenohBridge, make_config  # noqa: E402
+from service.zenoh_bridge import ZenohBridge  # noqa: E402
 from tracker.scripted_mime import scripted_session  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def model():
     pipeline, config = fit_library(synthetic_behaviours(60, random_state=0))
-    return LeanModel.from_pipeline(pipeline), config
+    return BehaviourModel.from_pipeline(pipeline), config
 
 
 def test_published_joints_become_published_and_queryable_behaviours(model):

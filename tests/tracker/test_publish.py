@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from contract.recording import save_recordings
-from recogniser.behaviours import synthetic_behaviours
 from recogniser.joints import JOINTS, VEHICLE
+from recogniser.synthetic_flights import synthetic_behaviours
 from recogniser.track import JointTrack
 from service.testing import loopback_endpoint, poll_until
 from tracker.publish import FramePacer, PacedFrame, canonical_frames, paced_frames
@@ -90,16 +90,17 @@ zenoh = pytest.importorskip("zenoh")
 
 @pytest.fixture(scope="module")
 def model():
-    from recogniser.lean import LeanModel
+    from recogniser.model import BehaviourModel
     from recogniser.pipeline import fit_library
 
     pipeline, config = fit_library(synthetic_behaviours(60, random_state=0))
-    return LeanModel.from_pipeline(pipeline), config
+    return BehaviourModel.from_pipeline(pipeline), config
 
 
 def test_published_recordings_reach_the_service_and_are_recognised(model) -> None:
+    from contract.session import make_config
     from service.hub import StreamHub
-    from service.zenoh_bridge import ZenohBridge, make_config
+    from service.zenoh_bridge import ZenohBridge
     from tracker.publish import publish_tracks
 
     endpoint = loopback_endpoint()
@@ -131,8 +132,9 @@ class SlowHub:
 
 
 def test_a_fast_replay_to_a_slow_service_loses_no_frames_when_the_session_closes(model) -> None:
+    from contract.session import make_config
     from service.hub import StreamHub
-    from service.zenoh_bridge import ZenohBridge, make_config
+    from service.zenoh_bridge import ZenohBridge
     from tracker.publish import publish_tracks
 
     endpoint = loopback_endpoint()
@@ -147,13 +149,14 @@ def test_a_fast_replay_to_a_slow_service_loses_no_frames_when_the_session_closes
 
 
 def _pantomime(*args: str) -> subprocess.CompletedProcess:
-    command = [sys.executable, "-m", "service.cli", "publish", *args]
+    command = [sys.executable, "-m", "cli", "publish", *args]
     return subprocess.run(command, capture_output=True, text=True, timeout=120)
 
 
 def test_pantomime_publish_replays_a_recording_folder(model, tmp_path) -> None:
+    from contract.session import make_config
     from service.hub import StreamHub
-    from service.zenoh_bridge import ZenohBridge, make_config
+    from service.zenoh_bridge import ZenohBridge
 
     track, _ = scripted_session(("land",), random_state=4)
     save_recordings(tmp_path / "mine", [track.relabelled("land")])
@@ -200,12 +203,13 @@ def test_pantomime_publish_without_a_router_gives_up_with_one_line() -> None:
 
 
 def test_a_tracker_started_before_its_router_waits_for_it(model) -> None:
+    from contract.session import make_config
     from service.hub import StreamHub
-    from service.zenoh_bridge import ZenohBridge, make_config
+    from service.zenoh_bridge import ZenohBridge
 
     endpoint = loopback_endpoint()
     tracker = subprocess.Popen(
-        [sys.executable, "-m", "service.cli", "publish", "--scripted", "hover", "--speed", "0",
+        [sys.executable, "-m", "cli", "publish", "--scripted", "hover", "--speed", "0",
          "--mode", "client", "--connect", endpoint, "--wait", "30", "--user", "erin"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip

@@ -10,11 +10,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from recogniser.behaviours import NO_GESTURE
 from recogniser.streaming import run_stream
 from recogniser.track import RecordingError
-
-from .library import SYNTHETIC, train
+from recogniser.types import NO_GESTURE
+from service.library import SYNTHETIC, train
 
 
 def configure(parser: argparse.ArgumentParser) -> None:

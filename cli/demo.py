@@ -28,11 +28,10 @@ from pathlib import Path
 
 import numpy as np
 
-from recogniser.behaviours import BEHAVIOURS, NO_GESTURE
+from recogniser.types import BEHAVIOURS, NO_GESTURE
+from service.library import SYNTHETIC, train
+from service.testing import loopback_endpoint
 from tracker.scripted_mime import MimeSegment, scripted_session
-
-from .library import SYNTHETIC, train
-from .testing import loopback_endpoint
 
 USER = "demo"
 # The person stands 8 m north of the take-off point. The scripted tracker says so in every
@@ -65,9 +64,8 @@ def _publish(endpoint: str, track, started: threading.Event, t0: list[float]) ->
     """The scripted tracker: a Zenoh peer publishing frames in real time."""
     import zenoh
 
+    from contract.session import make_config
     from tracker.publish import publish_tracks
-
-    from .zenoh_bridge import make_config
 
     with zenoh.open(make_config("peer", connect=[endpoint])) as session:
         time.sleep(0.5)  # let the peers meet before the first frame
@@ -88,11 +86,10 @@ def run(args: argparse.Namespace) -> int:
 async def _demo(mimes: tuple[str, ...], args: argparse.Namespace) -> int:
     import httpx
 
+    from service.main import serving
+    from service.settings import ServiceSettings
     from sim import SimSettings, running
     from sim.testing import free_udp_port
-
-    from .main import serving
-    from .settings import ServiceSettings
 
     model, config = train(args.library)
     track, segments = scripted_session(mimes, random_state=args.seed)
@@ -226,7 +223,7 @@ def _came_closer(log: DemoLog, segments: list[MimeSegment]) -> bool:
 
 
 def _plot(log: DemoLog, segments: list[MimeSegment], folder: Path) -> Path:
-    from .reports import pyplot, save_figure
+    from evaluation.reports import pyplot, save_figure
 
     plt = pyplot()
     track = np.array(log.track) if log.track else np.zeros((0, 4))

@@ -1,4 +1,4 @@
-"""Synthetic quadrotor behaviours, in the spirit of the seed's in-house set (seed 2.1).
+"""A synthetic flight generator: quadrotor behaviours like the seed's in-house set (seed 2.1).
 
 The seed's set has five classes (take-off, land, hover, summon, circle) of 3D flight
 trajectories where "behaviours from the same class may appear radically different". Until
@@ -21,11 +21,7 @@ import numpy as np
 
 from .joints import VEHICLE
 from .track import JointTrack
-
-TAKE_OFF, LAND, HOVER, SUMMON, CIRCLE = "take_off", "land", "hover", "summon", "circle"
-BEHAVIOURS: tuple[str, ...] = (TAKE_OFF, LAND, HOVER, SUMMON, CIRCLE)
-NO_GESTURE = "no_gesture"
-"""The outcome for still or aimless motion: it never moves the drone."""
+from .types import BEHAVIOURS, CIRCLE, HOVER, LAND, SUMMON, TAKE_OFF
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""The ``pantomime`` command: one entry point, subcommands implemented where they belong.
+"""The ``pantomime`` command: one entry point, each subcommand implemented where it belongs.
 
 Each subcommand lives in its own module exposing ``configure(parser)`` and ``run(args) -> int``;
 it is imported only when invoked, so ``pantomime recognise`` never loads zenoh or mavsdk.
@@ -12,14 +12,11 @@ import sys
 
 # name -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
-    "recognise": (
-        "service.recognise_cmd",
-        "print the behaviour recognised over time in recordings",
-    ),
-    "demo": ("service.demo", "run the embedded demo (scripted mime -> recogniser -> ...)"),
+    "recognise": ("cli.recognise", "print the behaviour recognised over time in recordings"),
+    "demo": ("cli.demo", "run the embedded demo (scripted mime -> recogniser -> ...)"),
     "sim": ("sim.cli", "run simulated MAVLink quadrotors, or record their behaviours"),
-    "eval": ("service.eval_cmd", "evaluate the recogniser on recorded gestures"),
-    "reproduce": ("service.reproduce_cmd", "reproduce the thesis's chapter-2 tables"),
+    "eval": ("cli.eval", "evaluate the recogniser on recorded gestures"),
+    "reproduce": ("cli.reproduce", "reproduce the thesis's chapter-2 tables"),
     "serve": ("service.main", "run the service: Zenoh in, REST and Zenoh out, drone control"),
     "publish": ("tracker.cli", "be a tracker: publish recordings or a scripted mime on Zenoh"),
 }

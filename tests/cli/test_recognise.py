@@ -1,7 +1,7 @@
 """``pantomime recognise`` and the interim ``pantomime demo``, through the real entry point."""
 
+from cli.main import main
 from contract.recording import save_recordings
-from service.cli import main
 from tracker.scripted_mime import scripted_session
 
 

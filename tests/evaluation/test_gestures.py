@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
+from cli.main import main
 from contract.recording import save_recordings
 from recogniser.track import JointTrack
-from service.cli import main
 from tracker.scripted_mime import scripted_session
 
 BEHAVIOURS = ("take_off", "land", "hover", "summon", "circle")

@@ -1,4 +1,4 @@
-"""``pantomime eval``: how well does the recogniser label recorded gestures?
+"""How well does the recogniser label recorded gestures (``pantomime eval``)?
 
 Input is anything :func:`tracker.load.load_any` reads (a recording folder, a CSV, a
 NATOPS ``.ts``); MSRC-12 sequences and UTKinect takes are cut into their labelled
@@ -42,64 +42,11 @@ from recogniser.evaluation import (
 )
 from recogniser.pipeline import RecogniserConfig, make_classifier, prepare_flights, prepare_gesture
 from recogniser.track import JointTrack
-from service import library, reports
+from service import library
+
+from . import reports
 
 PROTOCOLS = ("holdout", "kfold", "loso", "robot-to-human")
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("path", help="recording folder/file, or an importer's dataset file/folder")
-    parser.add_argument("--protocol", choices=PROTOCOLS, default="kfold")
-    parser.add_argument("--test", help="holdout: the test recordings (the given split)")
-    parser.add_argument(
-        "--test-fraction", type=float, default=0.3, help="holdout without --test (stratified)"
-    )
-    parser.add_argument("--folds", type=int, default=5)
-    parser.add_argument("--repeats", type=int, default=10)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument(
-        "--library",
-        default="synthetic",
-        help="robot-to-human: 'synthetic' or a recording folder of labelled flights",
-    )
-    parser.add_argument(
-        "--library-size", type=int, default=100, help="synthetic flights per behaviour"
-    )
-    parser.add_argument("--length", type=int, default=RecogniserConfig.length)
-    parser.add_argument("--modes", type=int, default=RecogniserConfig.n_modes)
-    parser.add_argument("--neighbors", type=int, default=RecogniserConfig.n_neighbors)
-    parser.add_argument(
-        "--no-compensate", action="store_true", help="plain KNN votes (no bias compensation)"
-    )
-    parser.add_argument(
-        "--min-duration",
-        type=float,
-        default=None,
-        help="shortest usable recording in seconds (default: the stream's min_coverage x window)",
-    )
-    parser.add_argument(
-        "--skip-short", action="store_true", help="drop too-short recordings instead of failing"
-    )
-    parser.add_argument("--out", help="output folder (default ./out/eval-<name>/)")
-    parser.add_argument("--quick", action="store_true", help="reduced run: 2 repeats, 30 flights")
-    parser.add_argument("--no-progress", action="store_true")
-
-
-def run(args: argparse.Namespace) -> int:
-    try:
-        report, text = evaluate_command(args)
-    except (ValueError, OSError) as error:  # RecordingError and EvaluationError included
-        print(f"pantomime eval: {error}", file=sys.stderr)
-        return 2
-    print(text)
-    out = Path(args.out) if args.out else Path("out") / f"eval-{_name(args.path)}"
-    result = report["result"]
-    reports.write_json(out / "report.json", report)
-    reports.save_confusion_png(
-        out / "confusion.png", result["labels"], result["confusion"], report["title"]
-    )
-    print(f"\nwrote {out / 'report.json'} and {out / 'confusion.png'}")
-    return 0
 
 
 def evaluate_command(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
@@ -169,7 +116,7 @@ def evaluate_command(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
         splits = loso_splits(subjects)
         result = evaluate(lambda: make_classifier(config), X, y, splits, None, bar)
 
-    title = f"{_name(args.path)}: {args.protocol}"
+    title = f"{output_name(args.path)}: {args.protocol}"
     report = {
         "title": title,
         "command": command_line(args),
@@ -278,7 +225,7 @@ def stratified_holdout(y: np.ndarray, fraction: float, seed: int):
         raise EvaluationError(f"cannot split {len(y)} recordings: {error}") from error
 
 
-def _name(path: str | Path) -> str:
+def output_name(path: str | Path) -> str:
     name = Path(path).name
     for suffix in (".csv.xz", ".csv", ".ts", ".txt"):
         name = name.removesuffix(suffix)

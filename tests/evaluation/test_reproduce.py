@@ -6,8 +6,9 @@ import json
 
 import numpy as np
 
-from service.cli import main
-from service.reproduce_cmd import SEED, resample_cases
+from cli.main import main
+from evaluation.datasets import resample_cases
+from evaluation.seed_tables import SEED
 
 
 def test_quick_reproduce_quadrotor_table(capsys, tmp_path):

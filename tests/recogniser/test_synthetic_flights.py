@@ -2,12 +2,13 @@
 
 import numpy as np
 
-from recogniser.behaviours import BEHAVIOURS, synthetic_behaviours
 from recogniser.joints import JOINTS, VEHICLE
-from recogniser.lean import LeanModel
+from recogniser.model import BehaviourModel
 from recogniser.pipeline import RecogniserConfig, fit_library
 from recogniser.streaming import run_stream
+from recogniser.synthetic_flights import synthetic_behaviours
 from recogniser.track import JointTrack
+from recogniser.types import BEHAVIOURS
 from tracker.scripted_mime import scripted_session
 
 
@@ -55,7 +56,7 @@ def test_adding_a_behaviour_is_data_not_code():
     # An oscillation needs more temporal modes than the seed's m = 2 to stand apart from a
     # hover whose drift is also small on average: a setting, not code.
     pipeline, config = fit_library(library, RecogniserConfig(n_modes=4))
-    model = LeanModel.from_pipeline(pipeline)
+    model = BehaviourModel.from_pipeline(pipeline)
     assert "bob" in model.classes
     # A person bobs their raised hand up and down twice: no human example was ever shown.
     track, _ = scripted_session(behaviours=("hover",), random_state=3)
