@@ -21,8 +21,8 @@ from pydantic import BaseModel
 from contract.keys import check_user
 from contract.payload import decision_to_dict
 
-from .drone import Intent
 from .runtime import Service
+from .types import Action, Intent
 
 UserId = Annotated[str, Path(pattern=r"^[A-Za-z0-9_-]{1,64}$", description="tracked user id")]
 
@@ -179,7 +179,7 @@ def stop(service: ServiceDep, source: Operator) -> dict:
 @control.post("/land")
 def land_now(service: ServiceDep, source: Operator) -> dict:
     service.gate.enable(False)
-    intent = Intent(action="land", source=source, reason="land now (REST)")
+    intent = Intent(Action.LAND, source=source, reason="land now (REST)")
     service.request(intent)
     return asdict(intent)
 

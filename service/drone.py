@@ -41,83 +41,10 @@ from dataclasses import dataclass, replace
 from types import SimpleNamespace
 from typing import Any
 
+from .geodesy import global_to_ned, ned_to_global
+from .types import Action, CommandRecord, DroneState, Intent
+
 log = logging.getLogger(__name__)
-
-ACTIONS = ("take_off", "land", "hover", "summon", "circle", "stop")
-EARTH_RADIUS_M = 6378137.0  # WGS84 equatorial radius: flat-earth offsets around home
-
-
-@dataclass(frozen=True)
-class Intent:
-    """What the service wants the vehicle to do.
-
-    Parameters
-    ----------
-    action : str
-        One of :data:`ACTIONS`.
-    source : str
-        Who asked: a user id, ``"rest"``, ``"zenoh"``, ``"safety"``.
-    reason : str
-        Free text kept in the command log.
-    target_ned : tuple of float, optional
-        Summon target, metres (north, east, down) from home.
-    height_m : float, optional
-        Take-off height above home (default :attr:`DroneSettings.takeoff_height_m`).
-    radius_m : float, optional
-        Orbit radius (default :attr:`DroneSettings.orbit_radius_m`).
-    """
-
-    action: str
-    source: str
-    reason: str = ""
-    target_ned: tuple[float, float, float] | None = None
-    height_m: float | None = None
-    radius_m: float | None = None
-
-    def __post_init__(self) -> None:
-        if self.action not in ACTIONS:
-            raise ValueError(f"unknown action {self.action!r}; expected one of {ACTIONS}")
-
-
-@dataclass
-class DroneState:
-    """The vehicle as telemetry last described it.
-
-    ``position_ned`` is the autopilot's local frame (PX4 and the simulator: origin where the
-    vehicle started, i.e. home); ``relative_altitude_m`` is height above home;
-    ``updated_monotonic`` is :func:`time.monotonic` at the last telemetry update (0: never).
-    """
-
-    connected: bool = False
-    armed: bool = False
-    in_air: bool = False
-    flight_mode: str = "UNKNOWN"
-    position_ned: tuple[float, float, float] | None = None
-    relative_altitude_m: float | None = None
-    latitude_deg: float | None = None
-    longitude_deg: float | None = None
-    battery_percent: float | None = None
-    updated_monotonic: float = 0.0
-    velocity_ned: tuple[float, float, float] | None = None
-    """Velocity north, east, down (m/s)."""
-    health_ok: bool = False
-    """MAVSDK's ``health_all_ok``: the autopilot would accept arming."""
-    home: tuple[float, float, float] | None = None
-    """Home latitude, longitude (degrees) and altitude AMSL (m)."""
-    status_text: str = ""
-    """The autopilot's last STATUSTEXT (e.g. why it denied a command)."""
-
-
-@dataclass(frozen=True)
-class CommandRecord:
-    """What became of one intent: ``result`` is ``"ok"``, ``"failed: <why>"``,
-    ``"superseded"`` or ``"refused: <why>"``; ``started`` is wall time (:func:`time.time`)
-    it started (for a superseded intent: when it was requested)."""
-
-    started: float
-    intent: Intent
-    result: str
-    duration_s: float
 
 
 @dataclass(frozen=True)
@@ -193,37 +120,6 @@ def _load_mavsdk() -> SimpleNamespace:
         ActionAsync=ActionAsync,
         OrbitYawBehavior=OrbitYawBehavior,
         TelemetryAsync=TelemetryAsync,
-    )
-
-
-def ned_to_global(
-    home: tuple[float, float, float], ned: tuple[float, float, float]
-) -> tuple[float, float, float]:
-    """(lat, lon, altitude AMSL) of a point ``ned`` metres from ``home`` (flat earth).
-
-    >>> lat, lon, alt = ned_to_global((47.0, 8.0, 500.0), (0.0, 0.0, -3.0))
-    >>> (lat, lon, alt)
-    (47.0, 8.0, 503.0)
-    """
-    lat, lon, alt = home
-    north, east, down = ned
-    return (
-        lat + math.degrees(north / EARTH_RADIUS_M),
-        lon + math.degrees(east / (EARTH_RADIUS_M * math.cos(math.radians(lat)))),
-        alt - down,
-    )
-
-
-def global_to_ned(
-    home: tuple[float, float, float], point: tuple[float, float, float]
-) -> tuple[float, float, float]:
-    """The inverse of :func:`ned_to_global`."""
-    lat0, lon0, alt0 = home
-    lat, lon, alt = point
-    return (
-        math.radians(lat - lat0) * EARTH_RADIUS_M,
-        math.radians(lon - lon0) * EARTH_RADIUS_M * math.cos(math.radians(lat0)),
-        alt0 - alt,
     )
 
 
@@ -362,7 +258,7 @@ class Drone:
             self._record(intent, time.time(), "failed: the drone adapter is closed", 0.0)
             return
         now = time.time()
-        if intent.action == "stop":
+        if intent.action == Action.STOP:
             for pending in (self._pending_stop, self._pending):
                 if pending is not None:
                     self._supersede(pending)
@@ -434,12 +330,12 @@ class Drone:
         if self._action is None or not self._state.connected:
             raise _Failed("not connected to the vehicle")
         action = {
-            "take_off": self._take_off,
-            "land": self._land,
-            "hover": self._hover,
-            "summon": self._summon,
-            "circle": self._circle,
-            "stop": self._hover,
+            Action.TAKE_OFF: self._take_off,
+            Action.LAND: self._land,
+            Action.HOVER: self._hover,
+            Action.SUMMON: self._summon,
+            Action.CIRCLE: self._circle,
+            Action.STOP: self._hover,
         }[intent.action]
         await action(intent)
 
@@ -644,13 +540,4 @@ class Drone:
             self._state.updated_monotonic = time.monotonic()
 
 
-__all__ = [
-    "ACTIONS",
-    "CommandRecord",
-    "Drone",
-    "DroneSettings",
-    "DroneState",
-    "Intent",
-    "global_to_ned",
-    "ned_to_global",
-]
+__all__ = ["Drone", "DroneSettings"]

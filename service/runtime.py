@@ -18,15 +18,18 @@ from typing import Any
 
 import numpy as np
 
+from contract.payload import decision_to_dict
 from contract.session import make_config
 from recogniser.model import BehaviourModel
 from recogniser.pipeline import RecogniserConfig
+from recogniser.types import Decision
 
-from .drone import Drone, DroneSettings, Intent
+from .drone import Drone, DroneSettings
 from .hub import StreamHub
 from .library import train
 from .safety import SafetyGate, SafetySettings
 from .settings import ServiceSettings
+from .types import Intent
 from .zenoh_bridge import ZenohBridge
 
 TICK_S = 0.2  # how often stalled streams are checked
@@ -103,27 +106,32 @@ class Service:
 
     # -- events in ---------------------------------------------------------------------------
 
-    def _from_zenoh(self, user: str, message: dict) -> None:
+    def _from_zenoh(
+        self, user: str, decision: Decision, user_ned: tuple[float, float, float] | None
+    ) -> None:
         """Zenoh thread: hand the decision to the loop (never touch the gate here)."""
         if self._loop is not None and not self._loop.is_closed():
-            self._loop.call_soon_threadsafe(self.on_decision, message, time.monotonic())
+            self._loop.call_soon_threadsafe(
+                self.on_decision, user, decision, user_ned, time.monotonic()
+            )
 
     def _stop_from_zenoh(self, source: str) -> None:
         if self._loop is not None and not self._loop.is_closed():
             self._loop.call_soon_threadsafe(self.stop, source)
 
-    def on_decision(self, message: dict, arrived: float | None = None) -> Intent | None:
+    def on_decision(
+        self,
+        user: str,
+        decision: Decision,
+        user_ned: tuple[float, float, float] | None = None,
+        arrived: float | None = None,
+    ) -> Intent | None:
         """Loop: publish the decision to listeners, pass it through the gate, maybe fly."""
-        self._publish({"type": "decision", **message})
-        if message.get("changed"):
-            log.info(
-                "%s: %s (confidence %.2f)",
-                message.get("user"),
-                message.get("behaviour"),
-                message.get("confidence", float("nan")),
-            )
+        self._publish({"type": "decision", **decision_to_dict(user, decision, user_ned)})
+        if decision.changed:
+            log.info("%s: %s (confidence %.2f)", user, decision.behaviour, decision.confidence)
         state = self.drone.state if self.drone is not None else None
-        intent = self.gate.on_decision(message, time.monotonic(), state)
+        intent = self.gate.on_decision(user, decision, time.monotonic(), state, user_ned)
         if intent is not None:
             self._request(intent)
             if arrived is not None:

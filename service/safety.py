@@ -1,14 +1,12 @@
 """The safety gates between recognised behaviours and the drone: pure logic, no I/O.
 
-A decision (the dict of :func:`service.hub.decision_to_dict`) becomes an :class:`Intent` only
+A user's :class:`~recogniser.types.Decision` becomes an :class:`~service.types.Intent` only
 if it passes every gate, in this order; the first gate that says no is counted in
-:attr:`SafetyGate.counters` under its reason:
+:attr:`SafetyGate.counters` under its :class:`~service.types.Refusal`:
 
 =================  ==========================================================================
 reason             refused because
 =================  ==========================================================================
-malformed          the decision lacks ``user``, ``behaviour`` or a numeric ``confidence``,
-                   or has a ``user_ned`` that is not three finite numbers
 disabled           gesture control is off (the default; :meth:`SafetyGate.enable` turns it on)
 not controller     the decision is not from the user who took control
 no gesture         the behaviour is ``no_gesture``
@@ -38,11 +36,13 @@ while the drone is in the air yields one ``hover`` (not one per tick) until the 
 healthy again. :meth:`SafetyGate.stop` always works: it latches gesture control off and
 returns a ``stop`` intent.
 
+>>> from recogniser.types import Decision
 >>> gate = SafetyGate(SafetySettings(gesture_control=True, dwell_s=0.0))
 >>> gate.take_control("alice")
->>> intent = gate.on_decision({"user": "alice", "behaviour": "land", "confidence": 0.95}, 0, None)
+>>> land = Decision(0.0, "land", "land", {"land": 0.95, "no_gesture": 0.05}, -1.5, 0.0, True)
+>>> intent = gate.on_decision("alice", land, 0.0, None)
 >>> intent.action, intent.source
-('land', 'alice')
+(<Action.LAND: 'land'>, 'alice')
 """
 
 from __future__ import annotations
@@ -51,19 +51,20 @@ import logging
 import math
 from dataclasses import dataclass
 
-from .drone import DroneState, Intent
+from recogniser.types import CIRCLE, HOVER, LAND, NO_GESTURE, SUMMON, TAKE_OFF, Decision, Reason
+
+from .types import Action, DroneState, Failsafe, Intent, Refusal
 
 log = logging.getLogger(__name__)
 
-ACTION_OF_BEHAVIOUR = {
-    "take_off": "take_off",
-    "land": "land",
-    "hover": "hover",
-    "summon": "summon",
-    "circle": "circle",
+ACTION_OF_BEHAVIOUR: dict[str, Action] = {
+    TAKE_OFF: Action.TAKE_OFF,
+    LAND: Action.LAND,
+    HOVER: Action.HOVER,
+    SUMMON: Action.SUMMON,
+    CIRCLE: Action.CIRCLE,
 }
-NO_GESTURE = "no_gesture"
-TRACKING_LOST = "tracking lost"  # the recogniser's no-gesture reason when joints go missing
+"""The behaviours that fly the drone, and how (a library may hold others: they never do)."""
 
 
 @dataclass(frozen=True)
@@ -156,9 +157,9 @@ class SafetyGate:
         Whether gestures may fly the drone (starts as ``settings.gesture_control``).
     controller : str or None
         The user whose gestures count.
-    counters : dict of str to int
+    counters : dict of Refusal to int
         Refusals by reason (see the module docstring).
-    failsafes : dict of str to int
+    failsafes : dict of Failsafe to int
         Hovers from :meth:`on_tick` by cause (``"stalled"``, ``"tracking lost"``).
     """
 
@@ -166,10 +167,10 @@ class SafetyGate:
         self.settings = settings
         self.enabled = settings.gesture_control
         self.controller: str | None = None
-        self.counters: dict[str, int] = {}
-        self.failsafes: dict[str, int] = {}
+        self.counters: dict[Refusal, int] = {}
+        self.failsafes: dict[Failsafe, int] = {}
         self._runs: dict[str, _Run] = {}
-        self._last_reason: dict[str, str] = {}
+        self._last_reason: dict[str, Reason] = {}
         self._hovered = False  # the failsafe hover went out and the stream has not recovered
 
     # -- control -------------------------------------------------------------------------------
@@ -188,7 +189,7 @@ class SafetyGate:
         if not isinstance(user, str) or not user:
             raise ValueError(f"a user id is a non-empty string, got {user!r}")
         if self.controller not in (None, user):
-            self._count("control taken")
+            self._count(Refusal.CONTROL_TAKEN)
             log.warning("safety: %s asked for control, %s has it", user, self.controller)
             return
         if self.controller != user:
@@ -209,56 +210,60 @@ class SafetyGate:
         Works whether or not gestures were enabled; only :meth:`enable` turns them back on.
         """
         self.enabled = False
-        return Intent("stop", source, reason="stop: gesture control off")
+        return Intent(Action.STOP, source, reason="stop: gesture control off")
 
     # -- decisions -------------------------------------------------------------------------------
 
-    def on_decision(self, decision: dict, now: float, drone: DroneState | None) -> Intent | None:
+    def on_decision(
+        self,
+        user: str,
+        decision: Decision,
+        now: float,
+        drone: DroneState | None,
+        user_ned: tuple[float, float, float] | None = None,
+    ) -> Intent | None:
         """The intent ``decision`` earns, or None (and the refusal counted).
 
         Parameters
         ----------
-        decision : dict
-            As :func:`service.hub.decision_to_dict` makes it.
+        user : str
+            Whose stream made the decision.
+        decision : Decision
+            The stream's decision after one window.
         now : float
             The caller's monotonic clock (seconds); dwell is measured on it.
         drone : DroneState or None
             The vehicle's latest state (None: no vehicle configured).
+        user_ned : tuple of float, optional
+            Where the tracker says the user stands (NED from home), if it says.
         """
-        try:
-            user = decision["user"]
-            behaviour = decision["behaviour"]
-            confidence = float(decision["confidence"])
-            tracked = _tracked_position(decision.get("user_ned"))
-        except (KeyError, TypeError, ValueError):
-            return self._refuse("malformed")
-        if not isinstance(user, str) or not isinstance(behaviour, str):
-            return self._refuse("malformed")
+        behaviour = decision.behaviour
         run = self._runs.get(user)
         if run is None or run.behaviour != behaviour:
             run = self._runs[user] = _Run(behaviour, now)
-        self._last_reason[user] = str(decision.get("reason") or "")
+        self._last_reason[user] = decision.reason
 
         if not self.enabled:
-            return self._refuse("disabled")
+            return self._refuse(Refusal.DISABLED)
         if user != self.controller:
-            return self._refuse("not controller")
+            return self._refuse(Refusal.NOT_CONTROLLER)
         if behaviour == NO_GESTURE:
-            return self._refuse("no gesture")
+            return self._refuse(Refusal.NO_GESTURE)
         if behaviour not in ACTION_OF_BEHAVIOUR:
-            return self._refuse("unknown behaviour")
+            return self._refuse(Refusal.UNKNOWN_BEHAVIOUR)
+        confidence = decision.confidence
         if confidence >= run.peak_confidence:  # NaN never raises the peak
             run.peak_confidence = confidence
         if not run.peak_confidence >= self.settings.min_confidence:
-            return self._refuse("low confidence")
+            return self._refuse(Refusal.LOW_CONFIDENCE)
         held = now - run.since
         if held < self.settings.dwell_s:
-            return self._refuse("dwell")
+            return self._refuse(Refusal.DWELL)
         if run.acted:
-            return self._refuse("duplicate")
+            return self._refuse(Refusal.DUPLICATE)
         run.acted = True  # whatever the outcome below, this run has had its say
         reason = f"{behaviour} (confidence {confidence:.2f}, held {held:.1f} s)"
-        return self._intent(ACTION_OF_BEHAVIOUR[behaviour], user, reason, drone, tracked)
+        return self._intent(ACTION_OF_BEHAVIOUR[behaviour], user, reason, drone, user_ned)
 
     def on_tick(
         self, now: float, seconds_since_frame: dict[str, float], drone: DroneState | None
@@ -279,9 +284,10 @@ class SafetyGate:
             return None
         silence = seconds_since_frame.get(user, math.inf)
         if silence > self.settings.stall_s:
-            cause, why = "stalled", f"{user}'s stream stalled ({silence:.1f} s without a frame)"
-        elif self._last_reason.get(user) == TRACKING_LOST:
-            cause, why = "tracking lost", f"{user} is no longer tracked"
+            cause = Failsafe.STALLED
+            why = f"{user}'s stream stalled ({silence:.1f} s without a frame)"
+        elif self._last_reason.get(user) == Reason.TRACKING_LOST:
+            cause, why = Failsafe.TRACKING_LOST, f"{user} is no longer tracked"
         else:
             self._hovered = False
             return None
@@ -289,13 +295,13 @@ class SafetyGate:
             return None
         self._hovered = True
         self.failsafes[cause] = self.failsafes.get(cause, 0) + 1
-        return Intent("hover", "safety", reason=why)
+        return Intent(Action.HOVER, "safety", reason=why)
 
     # -- intents -----------------------------------------------------------------------------------
 
     def _intent(
         self,
-        action: str,
+        action: Action,
         user: str,
         reason: str,
         drone: DroneState | None,
@@ -303,38 +309,40 @@ class SafetyGate:
     ) -> Intent | None:
         s = self.settings
         position = drone.position_ned if drone is not None else None
-        if action == "take_off":
+        if action == Action.TAKE_OFF:
             if drone is not None and drone.in_air:
-                return self._refuse("already in the air")
+                return self._refuse(Refusal.ALREADY_IN_THE_AIR)
             if position is not None and math.hypot(*position[:2]) > s.geofence_radius_m:
-                return self._refuse("geofence")
+                return self._refuse(Refusal.GEOFENCE)
             height = min(s.takeoff_height_m, s.max_height_m)
-            return Intent("take_off", user, reason, height_m=height)
-        if action in ("land", "hover"):
+            return Intent(Action.TAKE_OFF, user, reason, height_m=height)
+        if action in (Action.LAND, Action.HOVER):
             return Intent(action, user, reason)
         if drone is not None and not drone.in_air:
-            return self._refuse("not in the air")
+            return self._refuse(Refusal.NOT_IN_THE_AIR)
         if position is None or not all(math.isfinite(c) for c in position):
-            return self._refuse("no position")
-        if action == "summon":
+            return self._refuse(Refusal.NO_POSITION)
+        if action == Action.SUMMON:
             if tracked is None:
-                return Intent("summon", user, reason, target_ned=self.summon_target(position))
+                target = self.summon_target(position)
+                return Intent(Action.SUMMON, user, reason, target_ned=target)
             if math.hypot(*tracked[:2]) > s.geofence_radius_m:
-                return self._refuse("user outside geofence")
+                return self._refuse(Refusal.USER_OUTSIDE_GEOFENCE)
             target = self.summon_target(position, tracked)
-            return Intent("summon", user, f"{reason}, towards the tracked user", target_ned=target)
+            why = f"{reason}, towards the tracked user"
+            return Intent(Action.SUMMON, user, why, target_ned=target)
         # circle: around here, so the whole circle must fit in the fence
         if math.hypot(*position[:2]) + s.orbit_radius_m > s.geofence_radius_m:
-            return self._refuse("geofence")
+            return self._refuse(Refusal.GEOFENCE)
         if -position[2] > s.max_height_m:
-            return self._refuse("height")
+            return self._refuse(Refusal.HEIGHT)
         # Take-off and land are vertical, summon's path ends summon_stop_distance_m short of
         # the user on a line away from them; only an orbit can swing the drone closer.
         user_ned = s.user_position_ned if tracked is None else tracked
         clearance = math.dist(position[:2], user_ned[:2]) - s.orbit_radius_m
         if clearance < s.summon_stop_distance_m:
-            return self._refuse("too close to the user")
-        return Intent("circle", user, reason, radius_m=s.orbit_radius_m)
+            return self._refuse(Refusal.TOO_CLOSE_TO_THE_USER)
+        return Intent(Action.CIRCLE, user, reason, radius_m=s.orbit_radius_m)
 
     def summon_target(
         self,
@@ -369,25 +377,13 @@ class SafetyGate:
         down = max(drone_ned[2], -s.max_height_m)
         return (north, east, down)
 
-    def _refuse(self, reason: str) -> Intent | None:
+    def _refuse(self, reason: Refusal) -> Intent | None:
         """Count a refusal; the None a gate returns."""
         self._count(reason)
         return None
 
-    def _count(self, reason: str) -> None:
+    def _count(self, reason: Refusal) -> None:
         self.counters[reason] = self.counters.get(reason, 0) + 1
-
-
-def _tracked_position(value: object) -> tuple[float, float, float] | None:
-    """A decision's ``user_ned`` (None when absent); ValueError unless three finite numbers."""
-    if value is None:
-        return None
-    if not isinstance(value, list | tuple) or len(value) != 3:
-        raise ValueError(f"user_ned must be [north, east, down], got {value!r}")
-    north, east, down = (float(c) for c in value)
-    if not all(math.isfinite(c) for c in (north, east, down)):
-        raise ValueError(f"user_ned must be finite, got {value!r}")
-    return (north, east, down)
 
 
 __all__ = ["ACTION_OF_BEHAVIOUR", "SafetyGate", "SafetySettings"]

@@ -16,21 +16,26 @@ import zenoh
 
 from contract import keys
 from contract.payload import decision_to_dict
+from recogniser.types import Decision
 
 from .hub import StreamHub
+
+DecisionCallback = Callable[[str, Decision, tuple[float, float, float] | None], None]
+"""Called on Zenoh's thread with the user, their decision and their tracked position."""
 
 
 class ZenohBridge:
     """Declares the subscriber, publisher side and queryable for a :class:`StreamHub`.
 
-    ``on_stop`` is called for any put on :data:`contract.keys.STOP`.
+    ``on_decision`` is called for every decision (after it is published), ``on_stop`` for
+    any put on :data:`contract.keys.STOP`.
     """
 
     def __init__(
         self,
         hub: StreamHub,
         config: zenoh.Config,
-        on_decision: Callable[[str, dict], None] | None = None,
+        on_decision: DecisionCallback | None = None,
         on_stop: Callable[[str], None] | None = None,
     ):
         self.hub = hub
@@ -61,10 +66,12 @@ class ZenohBridge:
         decision = self.hub.ingest(user, sample.payload.to_bytes())
         if decision is None or self.session is None:
             return
-        message = decision_to_dict(user, decision, self.hub.user_position(user))
-        self.session.put(keys.behaviour(user), json.dumps(message))
+        user_ned = self.hub.user_position(user)
+        self.session.put(
+            keys.behaviour(user), json.dumps(decision_to_dict(user, decision, user_ned))
+        )
         if self.on_decision is not None:
-            self.on_decision(user, message)
+            self.on_decision(user, decision, user_ned)
 
     def _on_stop(self, sample: zenoh.Sample) -> None:
         if self.on_stop is not None:

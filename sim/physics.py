@@ -244,10 +244,10 @@ class Quadrotor:
     Examples
     --------
     >>> quad = Quadrotor(QuadrotorParams())
-    >>> for _ in range(250):
-    ...     quad.step(quad.params.weight, (0.0, 0.0, 0.0), 0.004)
-    >>> round(quad.state.height, 3)
-    0.0
+    >>> for _ in range(250):  # one second at exactly the weight's thrust: it stays put
+    ...     _ = quad.step(quad.params.weight, (0.0, 0.0, 0.0), 0.004)
+    >>> abs(quad.state.height) < 1e-3
+    True
     """
 
     def __init__(

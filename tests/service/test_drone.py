@@ -17,7 +17,8 @@ from collections.abc import AsyncIterator, Callable, Iterator
 import pytest
 import pytest_asyncio
 
-from service.drone import CommandRecord, Drone, DroneSettings, DroneState, Intent
+from service.drone import Drone, DroneSettings
+from service.types import CommandRecord, DroneState, Intent
 from sim import SimRunner, SimSettings, running
 from sim.testing import free_udp_port
 

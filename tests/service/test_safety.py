@@ -11,27 +11,24 @@ from pathlib import Path
 import pytest
 
 import service.safety
-from service.drone import DroneState, Intent
+from recogniser.types import BEHAVIOURS, NO_GESTURE, Decision, Reason
 from service.safety import SafetyGate, SafetySettings
+from service.types import DroneState, Intent
 
 
-def decision(behaviour: str, user: str = "alice", confidence: float = 0.95, **extra) -> dict:
-    """A decision shaped like :func:`service.hub.decision_to_dict`."""
-    others = {"take_off", "land", "hover", "summon", "circle", "no_gesture"} - {behaviour}
+def decision(
+    behaviour: str, confidence: float = 0.95, reason: Reason = Reason.CLASSIFIED
+) -> Decision:
+    """A stream decision for ``behaviour`` at ``confidence``."""
+    others = {*BEHAVIOURS, NO_GESTURE} - {behaviour}
     share = (1.0 - confidence) / len(others)
-    return {
-        "user": user,
-        "behaviour": behaviour,
-        "confidence": confidence,
-        "candidate": behaviour,
-        "probabilities": {behaviour: confidence, **dict.fromkeys(others, share)},
-        "window": {"start": 0.0, "end": 1.0},
-        "time": 1.0,
-        "changed": False,
-        "joint": None,
-        "reason": "",
-        **extra,
-    }
+    probabilities = {behaviour: confidence, **dict.fromkeys(others, share)}
+    return Decision(1.0, behaviour, behaviour, probabilities, -0.5, 1.0, False, None, reason)
+
+
+def feed(g: SafetyGate, behaviour: str, t: float, drone=None, user="alice", user_ned=None, **kw):
+    """``g.on_decision`` for one decision of ``user``."""
+    return g.on_decision(user, decision(behaviour, **kw), t, drone, user_ned)
 
 
 def flying(north: float = 5.0, east: float = 0.0, height: float = 3.0) -> DroneState:
@@ -78,7 +75,7 @@ def hold(g: SafetyGate, behaviour: str, seconds: float = 0.6, step: float = 0.2,
     out = []
     t = kw.pop("start", 0.0)
     for _ in range(round(seconds / step) + 1):
-        intent = g.on_decision(decision(behaviour, **kw), t, drone)
+        intent = feed(g, behaviour, t, drone, **kw)
         if intent is not None:
             out.append((t, intent))
         t += step
@@ -106,10 +103,10 @@ def test_a_behaviour_held_for_the_dwell_gives_one_intent() -> None:
 
 def test_the_dwell_restarts_when_the_behaviour_changes() -> None:
     g = gate()
-    assert g.on_decision(decision("land"), 0.0, None) is None
-    assert g.on_decision(decision("hover"), 0.4, None) is None  # a new run starts at 0.4
-    assert g.on_decision(decision("hover"), 0.8, None) is None  # held 0.4 s < 0.5
-    assert g.on_decision(decision("hover"), 0.9, None) is not None
+    assert feed(g, "land", 0.0, None) is None
+    assert feed(g, "hover", 0.4, None) is None  # a new run starts at 0.4
+    assert feed(g, "hover", 0.8, None) is None  # held 0.4 s < 0.5
+    assert feed(g, "hover", 0.9, None) is not None
 
 
 def test_the_same_behaviour_again_after_a_pause_acts_again() -> None:
@@ -151,14 +148,6 @@ def test_no_gesture_and_unknown_behaviours_are_refused() -> None:
     assert hold(g, "no_gesture") == []
     assert hold(g, "wave", start=5.0) == []
     assert g.counters == {"no gesture": 4, "unknown behaviour": 4}
-
-
-def test_malformed_decisions_are_counted_not_raised() -> None:
-    g = gate()
-    for bad in ({}, {"user": "alice"}, {"user": "alice", "behaviour": "land", "confidence": "x"}):
-        assert g.on_decision(bad, 0.0, None) is None
-    assert g.on_decision({"user": 3, "behaviour": "land", "confidence": 1.0}, 0.0, None) is None
-    assert g.counters == {"malformed": 4}
 
 
 def test_a_behaviour_under_way_when_control_is_enabled_does_not_act() -> None:
@@ -232,7 +221,7 @@ def test_summon_target_is_clamped_into_the_fence_and_below_the_ceiling() -> None
 def test_summon_flies_towards_the_tracked_user_when_the_tracker_says_where() -> None:
     g = gate(summon_stop_distance_m=2.0, user_position_ned=(0.0, 0.0, 0.0))
     drone = flying(north=2.0, east=10.0, height=3.0)
-    [(_, intent)] = hold(g, "summon", drone=drone, user_ned=[-4.0, 10.0, 0.0])
+    [(_, intent)] = hold(g, "summon", drone=drone, user_ned=(-4.0, 10.0, 0.0))
     assert intent.target_ned == pytest.approx((-2.0, 10.0, -3.0))  # 2 m short, drone's side
     assert intent.reason.endswith("towards the tracked user")
     g = gate(summon_stop_distance_m=2.0, user_position_ned=(0.0, 0.0, 0.0))
@@ -240,14 +229,11 @@ def test_summon_flies_towards_the_tracked_user_when_the_tracker_says_where() -> 
     assert math.hypot(*intent.target_ned[:2]) == pytest.approx(2.0)  # type: ignore[index]
 
 
-def test_a_tracked_user_outside_the_fence_or_malformed_is_refused() -> None:
+def test_a_tracked_user_outside_the_fence_is_refused() -> None:
+    # (a malformed user_ned never gets this far: contract.payload refuses the frame)
     g = gate(geofence_radius_m=20.0)
-    assert hold(g, "summon", drone=flying(), user_ned=[25.0, 0.0, 0.0]) == []
+    assert hold(g, "summon", drone=flying(), user_ned=(25.0, 0.0, 0.0)) == []
     assert g.counters == {"dwell": 3, "user outside geofence": 1}
-    for bad in ([1.0, 2.0], [1.0, float("nan"), 0.0], "north", [1.0, "x", 0.0]):
-        g = gate()
-        assert hold(g, "summon", drone=flying(), user_ned=bad) == []
-        assert g.counters == {"malformed": 4}
 
 
 def test_summon_and_circle_need_a_flying_drone_with_a_position() -> None:
@@ -284,7 +270,7 @@ def test_no_orbit_swings_the_drone_closer_to_the_user_than_a_summon_stops() -> N
     assert circle.action == "circle"
     hold(g, "no_gesture", start=13.0)
     far_from_config = flying(north=-8.0)  # 16 m from the configured user, 1 m from the tracked
-    assert hold(g, "circle", drone=far_from_config, start=15.0, user_ned=[-7.0, 0.0, 0.0]) == []
+    assert hold(g, "circle", drone=far_from_config, start=15.0, user_ned=(-7.0, 0.0, 0.0)) == []
     assert g.counters["too close to the user"] == 2
 
 
@@ -308,11 +294,11 @@ def test_a_stalled_stream_hovers_a_flying_drone_once() -> None:
 
 def test_lost_tracking_hovers_a_flying_drone_once() -> None:
     g = gate()
-    g.on_decision(decision("no_gesture", reason="tracking lost"), 0.0, flying())
+    feed(g, "no_gesture", 0.0, flying(), reason=Reason.TRACKING_LOST)
     intent = g.on_tick(0.1, {"alice": 0.0}, flying())
     assert intent is not None and intent.action == "hover"
     assert g.on_tick(0.2, {"alice": 0.0}, flying()) is None
-    g.on_decision(decision("no_gesture", reason="arms at rest"), 0.3, flying())
+    feed(g, "no_gesture", 0.3, flying(), reason=Reason.ARMS_AT_REST)
     assert g.on_tick(0.4, {"alice": 0.0}, flying()) is None
     assert g.failsafes == {"tracking lost": 1}
 
@@ -362,16 +348,12 @@ def test_the_gate_is_pure() -> None:
             imported |= {alias.name.split(".")[0] for alias in node.names}
         elif isinstance(node, ast.ImportFrom):
             imported.add((node.module or "").split(".")[0])
-    assert imported <= {"__future__", "logging", "math", "dataclasses", "drone", ""}, imported
+    assert imported <= {"__future__", "logging", "math", "dataclasses", "recogniser", "types", ""}
 
 
 def test_a_run_that_was_confident_at_its_peak_acts_after_the_dwell() -> None:
     g = gate()
-    g.on_decision(decision("circle", confidence=0.93), 0.0, flying())  # peak as the stroke ends
-    assert (
-        g.on_decision(decision("circle", confidence=0.7), 0.3, flying()) is None
-    )  # dwell not over
-    intent = g.on_decision(
-        decision("circle", confidence=0.6), 0.6, flying()
-    )  # decayed, still decided
+    feed(g, "circle", 0.0, flying(), confidence=0.93)  # peak as the stroke ends
+    assert feed(g, "circle", 0.3, flying(), confidence=0.7) is None  # dwell not over
+    intent = feed(g, "circle", 0.6, flying(), confidence=0.6)  # decayed, still decided
     assert intent is not None and intent.action == "circle"
