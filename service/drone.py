@@ -19,9 +19,9 @@ telemetry into state. The model:
   stop (MAVSDK notices ~3 s later) ``state.connected`` turns False, and True again when the
   same system is heard again.
 
-MAVSDK 4 (the ctypes binding of the C++ core) blocks in its action calls; they run in
-executor threads, one at a time behind a lock, so a stop's Hold always goes out after the
-command in flight and never before it.
+The MAVSDK plumbing (connection, telemetry, calls one at a time) is
+:class:`service.vehicle_link.VehicleLink`; a stop's Hold always goes out after the command in
+flight and never before it.
 
 >>> drone = Drone("udpin://0.0.0.0:14540")  # doctest: +SKIP
 >>> await drone.start(); await drone.wait_connected(10)  # doctest: +SKIP
@@ -36,13 +36,13 @@ import math
 import threading
 import time
 from collections import deque
-from collections.abc import AsyncIterator, Awaitable, Callable
+from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, replace
-from types import SimpleNamespace
 from typing import Any
 
 from .geodesy import global_to_ned, ned_to_global
 from .types import Action, CommandRecord, DroneState, Intent
+from .vehicle_link import LinkError, VehicleLink
 
 log = logging.getLogger(__name__)
 
@@ -105,24 +105,6 @@ class _Refused(Exception):
     """An action that makes no sense in the vehicle's state: ``"refused: <message>"``."""
 
 
-def _load_mavsdk() -> SimpleNamespace:
-    # mavsdk loads a native library. Importing it when a Drone starts keeps the domain types
-    # above importable by the pure safety gate (service.safety) without it.
-    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkError
-    from mavsdk.asyncio.plugins.action import ActionAsync, OrbitYawBehavior
-    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
-
-    return SimpleNamespace(
-        ComponentType=ComponentType,
-        Configuration=Configuration,
-        Mavsdk=Mavsdk,
-        MavsdkError=MavsdkError,
-        ActionAsync=ActionAsync,
-        OrbitYawBehavior=OrbitYawBehavior,
-        TelemetryAsync=TelemetryAsync,
-    )
-
-
 class Drone:
     """One vehicle over MAVSDK, driven by :class:`Intent` s.
 
@@ -141,26 +123,17 @@ class Drone:
     def __init__(self, url: str, settings: DroneSettings | None = None):
         self.url = url
         self.settings = settings if settings is not None else DroneSettings()
-        self._state = DroneState()
+        self._link = VehicleLink(url, self.settings.command_timeout_s)
+        self._state = self._link.state
         self._records: deque[CommandRecord] = deque(maxlen=self.settings.history)
-        self._m: SimpleNamespace | None = None
-        self._mavsdk: Any = None
-        self._system: Any = None
-        self._action: Any = None
-        self._telemetry: Any = None
+        self._started = False
         self._loop: asyncio.AbstractEventLoop | None = None
         self._loop_thread: int | None = None
         self._tasks: list[asyncio.Task] = []
-        self._calls: set[asyncio.Task] = set()  # MAVSDK calls in flight (in executor threads)
-        self._call_lock: asyncio.Lock | None = None
         self._wake: asyncio.Event | None = None
         self._pending_stop: tuple[Intent, float] | None = None
         self._pending: tuple[Intent, float] | None = None
         self._current: asyncio.Task | None = None
-        self._current_is_stop = False
-        self._global: tuple[float, float, float] | None = None  # lat, lon, alt AMSL
-        self._velocity_ned: tuple[float, float, float] | None = None
-        self._status_since = 0.0  # monotonic time of the last STATUSTEXT
         self._closed = False
 
     # -- public API --------------------------------------------------------------------------
@@ -185,22 +158,13 @@ class Drone:
         RuntimeError
             If called twice.
         """
-        if self._mavsdk is not None or self._closed:
+        if self._started or self._closed:
             raise RuntimeError("Drone.start() may be called once (make a new Drone instead)")
-        m = self._m = _load_mavsdk()
+        self._started = True
         self._loop = asyncio.get_running_loop()
         self._loop_thread = threading.get_ident()
-        self._call_lock = asyncio.Lock()
         self._wake = asyncio.Event()
-        config = m.Configuration.create_with_component_type(m.ComponentType.GROUND_STATION)
-        self._mavsdk = m.Mavsdk(config)
-        try:
-            await self._mavsdk.add_any_connection(self.url)
-        except m.MavsdkError as error:
-            self._mavsdk.destroy()
-            self._mavsdk = None
-            raise ConnectionError(f"MAVSDK cannot open {self.url!r}: {error}") from error
-        self._tasks.append(asyncio.create_task(self._discover(), name="drone-discover"))
+        await self._link.start()
         self._tasks.append(asyncio.create_task(self._worker(), name="drone-worker"))
         if self._pending_stop is not None or self._pending is not None:
             self._wake.set()
@@ -219,11 +183,7 @@ class Drone:
         for task in self._tasks:
             task.cancel()
         await asyncio.gather(*self._tasks, return_exceptions=True)
-        if self._calls:  # a blocked MAVSDK call must return before MAVSDK is destroyed
-            await asyncio.wait(self._calls, timeout=self.settings.command_timeout_s)
-        if self._mavsdk is not None:
-            self._mavsdk.destroy()
-        self._state.connected = False
+        await self._link.close()
 
     async def __aenter__(self) -> Drone:
         await self.start()
@@ -327,7 +287,7 @@ class Drone:
         self._records.append(CommandRecord(started, intent, result, duration))
 
     async def _execute(self, intent: Intent) -> None:
-        if self._action is None or not self._state.connected:
+        if not self._link.ready:
             raise _Failed("not connected to the vehicle")
         action = {
             Action.TAKE_OFF: self._take_off,
@@ -357,8 +317,8 @@ class Drone:
             return (
                 s.relative_altitude_m is not None
                 and abs(s.relative_altitude_m - height) < tolerance
-                and self._velocity_ned is not None
-                and abs(self._velocity_ned[2]) < settled
+                and self._link.velocity_ned is not None
+                and abs(self._link.velocity_ned[2]) < settled
             )
 
         await self._wait_until(reached, f"the take-off height {height:.1f} m")
@@ -390,10 +350,11 @@ class Drone:
         tolerance, settled = self.settings.arrive_tolerance_m, self.settings.settled_speed_m_s
 
         def arrived(_: DroneState) -> bool:
-            if self._global is None or self._velocity_ned is None:
+            position, velocity = self._link.global_position, self._link.velocity_ned
+            if position is None or velocity is None:
                 return False
-            here = global_to_ned(home, self._global)
-            return math.dist(here, target) < tolerance and math.hypot(*self._velocity_ned) < settled
+            here = global_to_ned(home, position)
+            return math.dist(here, target) < tolerance and math.hypot(*velocity) < settled
 
         await self._wait_until(arrived, f"arrival at {tuple(round(c, 1) for c in target)}")
 
@@ -401,12 +362,12 @@ class Drone:
         radius = intent.radius_m if intent.radius_m is not None else self.settings.orbit_radius_m
         if not (math.isfinite(radius) and radius > 0):
             raise _Refused(f"orbit radius {radius} m is not a positive number")
-        if not self._state.in_air or self._global is None:
+        if not self._state.in_air or self._link.global_position is None:
             raise _Refused("not in the air")
-        lat, lon, alt = self._global
+        lat, lon, alt = self._link.global_position
         speed = self.settings.orbit_speed_m_s
-        assert self._m is not None
-        yaw = self._m.OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER
+        assert self._link.mavsdk_types is not None
+        yaw = self._link.mavsdk_types.OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER
         await self._call("do_orbit", lambda a: a.do_orbit(radius, speed, yaw, lat, lon, alt))
         # PX4's Orbit is reported by MAVSDK as POSCTL (it has no orbit flight mode).
         await self._wait_until(
@@ -415,129 +376,22 @@ class Drone:
             self.settings.command_timeout_s,
         )
 
-    # -- MAVSDK plumbing -------------------------------------------------------------------------
+    # -- plumbing ------------------------------------------------------------------------------
 
     async def _call(self, name: str, fn: Callable[[Any], Awaitable[Any]]) -> Any:
-        """One action call, serialised with the others and shielded from cancellation.
-
-        A cancelled caller (a stop preempting) leaves the call running in its executor
-        thread; the lock keeps the next call (the stop's Hold) behind it, in order.
-        """
-        assert self._call_lock is not None and self._m is not None
-        lock, action, m = self._call_lock, self._action, self._m
-        since = time.monotonic()
-
-        async def locked() -> Any:
-            async with lock:
-                return await fn(action)
-
-        task = asyncio.create_task(locked(), name=f"mavsdk-{name}")
-        self._calls.add(task)
-        task.add_done_callback(self._calls.discard)
         try:
-            return await asyncio.wait_for(
-                asyncio.shield(task), timeout=self.settings.command_timeout_s
-            )
-        except TimeoutError:
-            raise _Failed(
-                f"{name}: no answer within {self.settings.command_timeout_s:g} s"
-            ) from None
-        except m.MavsdkError as error:
-            result = getattr(error, "result", None)
-            why = result.name if result is not None else str(error)
-            text = self._state.status_text
-            if text and self._status_since >= since:
-                why = f"{why} ({text})"
-            raise _Failed(f"{name}: {why}") from None
+            return await self._link.call(name, fn)
+        except LinkError as error:
+            raise _Failed(str(error)) from None
 
     async def _wait_until(
         self, done: Callable[[DroneState], bool], what: str, timeout: float | None = None
     ) -> None:
         timeout = self.settings.action_timeout_s if timeout is None else timeout
-        deadline = time.monotonic() + timeout
-        while not done(self._state):
-            if not self._state.connected:
-                raise _Failed(f"link lost while waiting for {what}")
-            if time.monotonic() >= deadline:
-                raise _Failed(f"timed out after {timeout:g} s waiting for {what}")
-            await asyncio.sleep(0.05)
-
-    async def _discover(self) -> None:
-        m = self._m
-        assert m is not None
-        system = None
-        while system is None:  # negative timeout: wait until an autopilot is heard
-            system = await self._mavsdk.first_autopilot(-1.0)
-            if system is None and not self._closed:
-                await asyncio.sleep(0.5)  # destroy() ends the wait with None
-        self._system = system
-        self._action = m.ActionAsync(system)
-        telemetry = self._telemetry = m.TelemetryAsync(system)
-        self._state.connected = await system.is_connected()
-        log.info("drone: autopilot discovered on %s", self.url)
-        s = self._state
-
-        def connected(value: bool) -> None:
-            if s.connected != value:
-                log.warning("drone: link %s (%s)", "regained" if value else "lost", self.url)
-            s.connected = value
-
-        def position(p: Any) -> None:
-            s.latitude_deg, s.longitude_deg = p.latitude_deg, p.longitude_deg
-            s.relative_altitude_m = p.relative_altitude_m
-            self._global = (p.latitude_deg, p.longitude_deg, p.absolute_altitude_m)
-
-        def position_velocity(pv: Any) -> None:
-            p, v = pv.position, pv.velocity
-            s.position_ned = (p.north_m, p.east_m, p.down_m)
-            s.velocity_ned = self._velocity_ned = (v.north_m_s, v.east_m_s, v.down_m_s)
-
-        def armed(value: bool) -> None:
-            s.armed = value
-
-        def in_air(value: bool) -> None:
-            s.in_air = value
-
-        def flight_mode(mode: Any) -> None:
-            s.flight_mode = mode.name
-
-        def battery(b: Any) -> None:
-            s.battery_percent = b.remaining_percent if math.isfinite(b.remaining_percent) else None
-
-        def home(h: Any) -> None:
-            if math.isfinite(h.latitude_deg) and math.isfinite(h.longitude_deg):
-                s.home = (h.latitude_deg, h.longitude_deg, h.absolute_altitude_m)
-
-        def health(value: bool) -> None:
-            s.health_ok = value
-
-        def status_text(t: Any) -> None:
-            s.status_text = t.text
-            self._status_since = time.monotonic()
-
-        streams: list[tuple[AsyncIterator[Any], Callable[[Any], None]]] = [
-            (system.is_connected_state(), connected),
-            (telemetry.subscribe_position(), position),
-            (telemetry.subscribe_position_velocity_ned(), position_velocity),
-            (telemetry.subscribe_armed(), armed),
-            (telemetry.subscribe_in_air(), in_air),
-            (telemetry.subscribe_flight_mode(), flight_mode),
-            (telemetry.subscribe_battery(), battery),
-            (telemetry.subscribe_home(), home),
-            (telemetry.subscribe_health_all_ok(), health),
-            (telemetry.subscribe_status_text(), status_text),
-        ]
-        for stream, apply in streams:
-            self._tasks.append(asyncio.create_task(self._follow(stream, apply)))
-
-    async def _follow(self, stream: AsyncIterator[Any], apply: Callable[[Any], None]) -> None:
-        """Apply each item of a telemetry stream to the state until cancelled."""
-        async for item in stream:
-            try:
-                apply(item)
-            except (AttributeError, TypeError, ValueError):  # one odd message, not the stream
-                log.exception("drone: bad telemetry item %r", item)
-            self._state.updated_monotonic = time.monotonic()
+        try:
+            await self._link.wait_until(done, what, timeout)
+        except LinkError as error:
+            raise _Failed(str(error)) from None
 
 
 __all__ = ["Drone", "DroneSettings"]

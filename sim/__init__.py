@@ -7,7 +7,8 @@ modes, commands, failsafes), :mod:`sim.vehicle` (all of them stepped at a fixed 
 :func:`running` for tests, :func:`main`), :mod:`sim.record` (the behaviour library).
 """
 
-from .autopilot import Autopilot, AutopilotConfig, FlightMode
+from .autopilot import Autopilot
+from .px4_types import AutopilotConfig, FlightMode
 from .runner import SimRunner, SimSettings, main, running
 from .vehicle import SimulatedVehicle, VehicleConfig
 

@@ -18,6 +18,11 @@ OFFBOARD  6 / 0       follow SET_POSITION_TARGET_LOCAL_NED setpoints
 ORBIT     3 / 1       circle a centre (MAV_CMD_DO_ORBIT); MAVSDK reports POSCTL
 ========  ==========  =========================================================
 
+This module is the mode machine only, and over 400 lines for a reason: every command and
+transition reads and writes the same few fields (mode, armed, targets), so they stay in one
+class. The setpoint each mode flies is :mod:`sim.setpoints`, the land detector and
+failsafes are :mod:`sim.failsafes`, the PX4 vocabulary is :mod:`sim.px4_types`.
+
 Two clocks: flight timings (estimator start-up, auto-disarm, land detection) run on
 simulated time ``now``; link timings (offboard setpoint loss, ground-station loss) run on
 ``link_now``, which the UDP runner sets to wall time because the ground station's messages
@@ -28,123 +33,20 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
-from enum import Enum, IntEnum
 
 from .control import Estimate, Setpoint
+from .failsafes import FailsafeAction, FailsafeMonitor, LandDetector, inside_fence
 from .physics import quat_to_euler
-
-
-class FlightMode(Enum):
-    """Flight modes with their PX4 ``(main, sub)`` custom-mode encoding."""
-
-    HOLD = (4, 3)
-    TAKEOFF = (4, 2)
-    LAND = (4, 6)
-    RTL = (4, 5)
-    OFFBOARD = (6, 0)
-    ORBIT = (3, 1)
-
-    @property
-    def custom_mode(self) -> int:
-        main, sub = self.value
-        return (main << 16) | (sub << 24)
-
-
-class Result(IntEnum):
-    """MAV_RESULT values."""
-
-    ACCEPTED = 0
-    TEMPORARILY_REJECTED = 1
-    DENIED = 2
-    UNSUPPORTED = 3
-    FAILED = 4
-    IN_PROGRESS = 5
-
-
-class LandedState(IntEnum):
-    """MAV_LANDED_STATE values."""
-
-    UNDEFINED = 0
-    ON_GROUND = 1
-    IN_AIR = 2
-    TAKEOFF = 3
-    LANDING = 4
-
-
-class Severity(IntEnum):
-    """MAV_SEVERITY values used in STATUSTEXT."""
-
-    EMERGENCY = 0
-    ALERT = 1
-    CRITICAL = 2
-    ERROR = 3
-    WARNING = 4
-    NOTICE = 5
-    INFO = 6
-
-
-@dataclass(frozen=True)
-class CommandResult:
-    result: Result
-    text: str | None = None
-    severity: Severity = Severity.INFO
-
-
-FAILSAFE_ACTIONS = ("hold", "land", "rtl", "none")
-
-
-@dataclass(frozen=True)
-class AutopilotConfig:
-    """Autopilot parameters (PX4 parameter names and defaults in brackets)."""
-
-    estimator_ready_s: float = 3.5
-    """Simulated seconds after start until the estimator is ready and arming allowed."""
-    takeoff_altitude: float = 5.0  # MIS_TAKEOFF_ALT, as measured on PX4 SITL
-    takeoff_speed: float = 1.5  # MPC_TKO_SPEED
-    land_speed: float = 0.7  # MPC_LAND_SPEED
-    land_slow_altitude: float = 5.0  # MPC_LAND_ALT2: below it descend at land_speed
-    descent_speed: float = 1.5  # MPC_Z_VEL_MAX_DN
-    cruise_speed: float = 5.0  # MPC_XY_CRUISE
-    max_speed: float = 12.0  # MPC_XY_VEL_MAX
-    rtl_altitude: float = 15.0  # RTL_RETURN_ALT (PX4: 60 m; lower suits a small field)
-    disarm_after_land_s: float = 2.0  # COM_DISARM_LAND
-    disarm_preflight_s: float = 10.0  # COM_DISARM_PRFLT
-    offboard_loss_timeout_s: float = 1.0  # COM_OF_LOSS_T (link seconds)
-    offboard_loss_action: str = "hold"  # issue 4; PX4 with no RC lands instead
-    gcs_loss_timeout_s: float = 10.0  # COM_DL_LOSS_T (link seconds)
-    gcs_loss_action: str = "rtl"  # NAV_DLL_ACT
-    geofence_radius: float | None = None  # GF_MAX_HOR_DIST, metres from home
-    geofence_altitude: float | None = None  # GF_MAX_VER_DIST, metres above home
-    geofence_action: str = "hold"  # GF_ACTION
-    battery_low: float = 0.15  # BAT_LOW_THR: warn
-    battery_critical: float = 0.07  # BAT_CRIT_THR: land
-    orbit_default_speed: float = 1.0
-
-    def __post_init__(self) -> None:
-        for name in ("offboard_loss_action", "gcs_loss_action", "geofence_action"):
-            value = getattr(self, name)
-            if value not in FAILSAFE_ACTIONS:
-                raise ValueError(f"{name} must be one of {FAILSAFE_ACTIONS}, got {value!r}")
-        if self.geofence_action not in ("hold", "land"):
-            raise ValueError(
-                f"geofence_action must be 'hold' or 'land', got {self.geofence_action!r}"
-            )
-
-
-@dataclass
-class OffboardSetpoint:
-    """An offboard setpoint already resolved into the local NED frame."""
-
-    north: float | None
-    east: float | None
-    down: float | None
-    velocity: tuple[float, float, float]
-    yaw: float | None
-    yaw_rate: float
-    received: float
-    """Link time of arrival."""
-
+from .px4_types import (
+    AutopilotConfig,
+    CommandResult,
+    FlightMode,
+    LandedState,
+    OffboardSetpoint,
+    Result,
+    Severity,
+)
+from .setpoints import Orbit, brake_point, descent_speed, orbit_setpoint, rtl_setpoint
 
 ACCEPTED = CommandResult(Result.ACCEPTED)
 
@@ -167,7 +69,6 @@ class Autopilot:
         self.mode = FlightMode.HOLD
         self.armed = False
         self.terminated = False
-        self.landed = True
         self.motors = "off"
         self.failsafe = False
         self.messages: deque[tuple[Severity, str]] = deque(maxlen=64)
@@ -181,17 +82,12 @@ class Autopilot:
         self._target_speed = self.config.cruise_speed
         self._target_yaw: float | None = None
         self._rtl_phase = "climb"
-        self._orbit: dict[str, float] = {}
+        self._orbit: Orbit | None = None
         self._offboard: OffboardSetpoint | None = None
         self._armed_at = 0.0
         self._flew_since_arming = False
-        self._landed_at = 0.0
-        self._contact_since: float | None = None
-        self._gcs_last: float | None = None
-        self._gcs_lost = False
-        self._fence_breached = False
-        self._battery_warned = False
-        self._battery_landing = False
+        self._land_detector = LandDetector()
+        self._failsafes = FailsafeMonitor(self.say)
 
     # -- status ------------------------------------------------------------------------------
 
@@ -203,6 +99,11 @@ class Autopilot:
     def ready(self) -> bool:
         """The estimator has converged: health is good and arming is possible."""
         return self.now >= self.config.estimator_ready_s
+
+    @property
+    def landed(self) -> bool:
+        """The land detector's verdict: on the ground."""
+        return self._land_detector.landed
 
     @property
     def landed_state(self) -> LandedState:
@@ -228,15 +129,6 @@ class Autopilot:
     def _flying(self) -> bool:
         return self.armed and not self.landed
 
-    def _brake_point(self) -> tuple[float, float, float]:
-        """Where the vehicle comes to rest if it brakes now (hold target)."""
-        p = self.estimate.position
-        v = self.estimate.velocity
-        a = 3.0  # MPC_ACC_HOR
-        speed = math.hypot(v[0], v[1])
-        reach = speed / (2 * a)
-        return (p[0] + v[0] * reach, p[1] + v[1] * reach, p[2])
-
     def _set_mode(self, mode: FlightMode) -> None:
         if mode is not self.mode:
             self.mode = mode
@@ -258,7 +150,7 @@ class Autopilot:
         self.armed = True
         self._armed_at = self.now
         self._flew_since_arming = False
-        self._battery_landing = False
+        self._failsafes.armed()
         if self.mode is not FlightMode.TAKEOFF:
             self._set_mode(FlightMode.HOLD)
             self._target = self.estimate.position
@@ -326,7 +218,7 @@ class Autopilot:
         return ACCEPTED
 
     def _enter_hold(self) -> None:
-        self._target = self._brake_point()
+        self._target = brake_point(self.estimate)
         self._target_speed = self.config.cruise_speed
         self._target_yaw = None
         self._set_mode(FlightMode.HOLD)
@@ -360,7 +252,7 @@ class Autopilot:
             return self._denied("Reposition denied: not flying")
         if down is None or not math.isfinite(down):
             down = self.estimate.position[2]
-        if not self._inside_fence(north, east, down):
+        if not inside_fence(self.config, self.home, north, east, down):
             return self._denied("Reposition denied: target outside the geofence")
         self.failsafe = False
         self._target = (north, east, down)
@@ -404,16 +296,16 @@ class Autopilot:
         # Keep the centripetal acceleration within what the controller can do (~2 m/s^2).
         speed = min(abs(speed), math.sqrt(2.0 * abs(radius)), self.config.max_speed)
         self.failsafe = False
-        self._orbit = {
-            "north": centre[0],
-            "east": centre[1],
-            "down": down,
-            "radius": abs(radius),
-            "speed": speed,
-            "direction": direction,
-            "yaw_behaviour": float(yaw_behaviour),
-            "initial_yaw": quat_to_euler(self.estimate.attitude)[2],
-        }
+        self._orbit = Orbit(
+            north=centre[0],
+            east=centre[1],
+            down=down,
+            radius=abs(radius),
+            speed=speed,
+            direction=direction,
+            yaw_behaviour=int(yaw_behaviour),
+            initial_yaw=quat_to_euler(self.estimate.attitude)[2],
+        )
         self._set_mode(FlightMode.ORBIT)
         return ACCEPTED
 
@@ -454,6 +346,14 @@ class Autopilot:
         """A SET_POSITION_TARGET_* arrived (any mode: setpoints come before the switch)."""
         self._offboard = setpoint
 
+    def place_in_air(self) -> None:
+        """Armed, flying, holding here: a scenario that starts in the air (see
+        :meth:`sim.vehicle.SimulatedVehicle.place_in_air`)."""
+        self.armed = True
+        self._flew_since_arming = True
+        self._land_detector.airborne()
+        self.hold()
+
     def set_home(self, north: float, east: float, down: float) -> CommandResult:
         self.home = (north, east, down)
         self.say("Home position updated")
@@ -461,10 +361,7 @@ class Autopilot:
 
     def gcs_heartbeat(self) -> None:
         """A HEARTBEAT from a ground station arrived (at :attr:`link_now`)."""
-        self._gcs_last = self.link_now
-        if self._gcs_lost:
-            self._gcs_lost = False
-            self.say("GCS connection regained")
+        self._failsafes.gcs_heartbeat(self.link_now)
 
     # -- the control-rate step ----------------------------------------------------------------
 
@@ -496,14 +393,27 @@ class Autopilot:
         self.estimate = estimate
         self.on_ground = on_ground
         self.battery = battery
-        self._land_detector(on_ground, height_true)
-        self._failsafes()
+        self._detect_landing(on_ground, height_true)
+        offboard_since = None
+        if self.mode is FlightMode.OFFBOARD:
+            offboard_since = self._offboard.received if self._offboard is not None else -math.inf
+        for failsafe in self._failsafes.check(
+            self.config,
+            link_now,
+            self._flying(),
+            offboard_since,
+            estimate.position,
+            self.home,
+            battery,
+        ):
+            self._failsafe_action(failsafe)
         if not self.armed:
             self.motors = "off"
             return None
         if self.landed:
             # Auto-disarm: after a landing, and when armed but never taken off.
-            if self._flew_since_arming and now - self._landed_at > self.config.disarm_after_land_s:
+            landed_at = self._land_detector.landed_at
+            if self._flew_since_arming and now - landed_at > self.config.disarm_after_land_s:
                 self._disarm("Disarmed by landing")
                 self.motors = "off"
                 return None
@@ -529,70 +439,26 @@ class Autopilot:
             return setpoint.down < ground - 0.3
         return setpoint.velocity[2] < -0.2
 
-    def _land_detector(self, on_ground: bool, height_true: float) -> None:
-        if self.landed:
-            if not on_ground and height_true > 0.15:
-                self.landed = False
-                self._contact_since = None
-                if self.armed:
-                    self._flew_since_arming = True
-                    self.say("Takeoff detected")
-            return
-        if on_ground:
-            if self._contact_since is None:
-                self._contact_since = self.now
-            vd = self.estimate.velocity[2]
-            if self.now - self._contact_since > 0.5 and abs(vd) < 0.5:
-                self.landed = True
-                self._landed_at = self.now
-                self.say("Landing detected")
-                if self.mode in (FlightMode.TAKEOFF, FlightMode.ORBIT, FlightMode.OFFBOARD):
-                    self._set_mode(FlightMode.LAND)
-        else:
-            self._contact_since = None
+    def _detect_landing(self, on_ground: bool, height_true: float) -> None:
+        event = self._land_detector.update(
+            self.now, on_ground, height_true, self.estimate.velocity[2]
+        )
+        if event == "takeoff" and self.armed:
+            self._flew_since_arming = True
+            self.say("Takeoff detected")
+        elif event == "landing":
+            self.say("Landing detected")
+            if self.mode in (FlightMode.TAKEOFF, FlightMode.ORBIT, FlightMode.OFFBOARD):
+                self._set_mode(FlightMode.LAND)
 
-    def _failsafes(self) -> None:
-        c = self.config
-        # Ground-station link.
-        if self._gcs_last is not None and not self._gcs_lost:
-            if self.link_now - self._gcs_last > c.gcs_loss_timeout_s:
-                self._gcs_lost = True
-                self.say("Connection to ground station lost", Severity.CRITICAL)
-                if self._flying() and c.gcs_loss_action != "none":
-                    self._failsafe_action(c.gcs_loss_action, "no connection to ground station")
-        if not self._flying():
-            return
-        # Offboard setpoints.
-        if self.mode is FlightMode.OFFBOARD:
-            last = self._offboard.received if self._offboard is not None else -math.inf
-            if self.link_now - last > c.offboard_loss_timeout_s:
-                self._failsafe_action(c.offboard_loss_action, "offboard setpoints lost")
-        # Geofence.
-        p = self.estimate.position
-        inside = self._inside_fence(p[0], p[1], p[2])
-        if not inside and not self._fence_breached:
-            self._fence_breached = True
-            self.say("Geofence breached", Severity.CRITICAL)
-            self._failsafe_action(c.geofence_action, "geofence breached")
-        elif inside:
-            self._fence_breached = False
-        # Battery.
-        if self.battery < c.battery_low and not self._battery_warned:
-            self._battery_warned = True
-            self.say("Low battery level! Return advised", Severity.WARNING)
-        if self.battery < c.battery_critical and not self._battery_landing:
-            self._battery_landing = True
-            self.say("Critical battery level! Landing", Severity.CRITICAL)
-            self.failsafe = True
-            if self.mode is not FlightMode.LAND:
-                self._start_land()
-
-    def _failsafe_action(self, action: str, why: str) -> None:
+    def _failsafe_action(self, failsafe: FailsafeAction) -> None:
         self.failsafe = True
+        action, why = failsafe.action, failsafe.why
         if action == "none":
             self.say(f"Failsafe warning: {why}", Severity.WARNING)
             return
-        self.say(f"Failsafe activated: {why}, {action}", Severity.CRITICAL)
+        if failsafe.announce:
+            self.say(f"Failsafe activated: {why}, {action}", Severity.CRITICAL)
         if action == "hold":
             self._enter_hold()
         elif action == "land":
@@ -601,21 +467,7 @@ class Autopilot:
         elif action == "rtl":
             self._start_rtl()
 
-    def _inside_fence(self, north: float, east: float, down: float) -> bool:
-        c = self.config
-        h = self.home
-        if (
-            c.geofence_radius is not None
-            and math.hypot(north - h[0], east - h[1]) > c.geofence_radius
-        ):
-            return False
-        return not (c.geofence_altitude is not None and h[2] - down > c.geofence_altitude)
-
     # -- per-mode setpoints --------------------------------------------------------------------
-
-    def _descent_speed(self) -> float:
-        c = self.config
-        return c.land_speed if self.height < c.land_slow_altitude else c.descent_speed
 
     def _mode_setpoint(self) -> Setpoint | None:
         c = self.config
@@ -634,11 +486,14 @@ class Autopilot:
             return Setpoint(n, e, d, max_speed_up=c.takeoff_speed, max_speed_xy=1.0)
         if mode is FlightMode.LAND:
             n, e, _ = self._target
-            return Setpoint(n, e, None, velocity=(0.0, 0.0, self._descent_speed()))
+            return Setpoint(n, e, None, velocity=(0.0, 0.0, descent_speed(c, self.height)))
         if mode is FlightMode.RTL:
-            return self._rtl_setpoint()
-        if mode is FlightMode.ORBIT:
-            return self._orbit_setpoint()
+            setpoint, self._rtl_phase = rtl_setpoint(
+                self._rtl_phase, self._target, self.home, self.estimate, c, self.height
+            )
+            return setpoint
+        if mode is FlightMode.ORBIT and self._orbit is not None:
+            return orbit_setpoint(self._orbit, self.estimate, c.cruise_speed)
         if mode is FlightMode.OFFBOARD:
             s = self._offboard
             if s is None:  # cannot happen: start_offboard requires a setpoint
@@ -654,73 +509,9 @@ class Autopilot:
             )
         return None
 
-    def _rtl_setpoint(self) -> Setpoint:
-        c = self.config
-        p = self.estimate.position
-        hn, he, _ = self.home
-        n, e, d = self._target
-        if self._rtl_phase == "climb":
-            if p[2] - d < 0.3:
-                self._rtl_phase = "return"
-            return Setpoint(n, e, d)
-        if self._rtl_phase == "return":
-            if (
-                math.hypot(p[0] - hn, p[1] - he) < 0.5
-                and math.hypot(*self.estimate.velocity[:2]) < 0.5
-            ):
-                self._rtl_phase = "descend"
-            return Setpoint(hn, he, d, max_speed_xy=c.cruise_speed)
-        return Setpoint(hn, he, None, velocity=(0.0, 0.0, self._descent_speed()))
-
-    def _orbit_setpoint(self) -> Setpoint:
-        o = self._orbit
-        p = self.estimate.position
-        dn, de = p[0] - o["north"], p[1] - o["east"]
-        distance = math.hypot(dn, de)
-        if distance < 0.1:
-            un, ue = 1.0, 0.0
-        else:
-            un, ue = dn / distance, de / distance
-        # Tangent, clockwise seen from above for direction +1: north -> east.
-        tn, te = -ue * o["direction"], un * o["direction"]
-        radial = max(
-            -self.config.cruise_speed, min(self.config.cruise_speed, o["radius"] - distance)
-        )
-        speed = o["speed"]
-        # Centripetal feed-forward is the controller's slew of this rotating setpoint.
-        vn = speed * tn + radial * un
-        ve = speed * te + radial * ue
-        behaviour = int(o["yaw_behaviour"])
-        if behaviour == 0:
-            yaw: float | None = math.atan2(-ue, -un)
-        elif behaviour == 1:
-            yaw = o["initial_yaw"]
-        elif behaviour == 3:
-            yaw = math.atan2(te, tn)
-        else:
-            yaw = None
-        return Setpoint(None, None, o["down"], velocity=(vn, ve, 0.0), yaw=yaw)
-
-    def orbit_status(self) -> dict[str, float] | None:
-        """Centre, radius and direction of the current orbit (``None`` if not orbiting)."""
-        return dict(self._orbit) if self.mode is FlightMode.ORBIT else None
+    def orbit_status(self) -> Orbit | None:
+        """The orbit being flown (``None`` if not orbiting)."""
+        return self._orbit if self.mode is FlightMode.ORBIT else None
 
 
-def body_to_ned(attitude: tuple[float, float, float, float], v: tuple[float, float, float]):
-    """Rotate a body-frame (FRD) vector into NED with the heading only (MAV_FRAME_BODY_NED)."""
-    yaw = quat_to_euler(attitude)[2]
-    c, s = math.cos(yaw), math.sin(yaw)
-    return (c * v[0] - s * v[1], s * v[0] + c * v[1], v[2])
-
-
-__all__ = [
-    "Autopilot",
-    "AutopilotConfig",
-    "CommandResult",
-    "FlightMode",
-    "LandedState",
-    "OffboardSetpoint",
-    "Result",
-    "Severity",
-    "body_to_ned",
-]
+__all__ = ["ACCEPTED", "Autopilot"]

@@ -11,7 +11,7 @@ import argparse
 import logging
 from pathlib import Path
 
-from .autopilot import FAILSAFE_ACTIONS
+from .px4_types import FAILSAFE_ACTIONS
 from .record import BEHAVIOURS, RecordSettings
 from .record import main as record_main
 from .runner import SimSettings

@@ -33,7 +33,7 @@ import numpy as np
 from recogniser.joints import VEHICLE, ned_to_canonical
 from recogniser.track import JointTrack
 
-from .autopilot import AutopilotConfig, FlightMode
+from .px4_types import AutopilotConfig, FlightMode
 from .sensors import NoiseParams
 from .vehicle import SimulatedVehicle, VehicleConfig
 

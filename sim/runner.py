@@ -24,10 +24,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TypeVar
 
-from .autopilot import FAILSAFE_ACTIONS, AutopilotConfig
 from .flightlog import FlightLog
 from .mavlink_link import MavlinkLink
 from .physics import QuadrotorParams
+from .px4_types import FAILSAFE_ACTIONS, AutopilotConfig
 from .vehicle import EARTH_RADIUS, PX4_HOME, SimulatedVehicle, VehicleConfig
 
 log = logging.getLogger(__name__)

@@ -15,9 +15,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .autopilot import Autopilot, AutopilotConfig
+from .autopilot import Autopilot
 from .control import CascadedController, ControllerGains, Estimate
 from .physics import Quadrotor, QuadrotorParams, State, Wind, quat_from_euler
+from .px4_types import AutopilotConfig
 from .sensors import Estimator, NoiseParams
 
 EARTH_RADIUS = 6_378_137.0
@@ -83,7 +84,7 @@ class SimulatedVehicle:
 
     Examples
     --------
-    >>> from sim.autopilot import AutopilotConfig
+    >>> from sim.px4_types import AutopilotConfig
     >>> vehicle = SimulatedVehicle(VehicleConfig(autopilot=AutopilotConfig(estimator_ready_s=0.1)))
     >>> vehicle.advance(0.2)
     >>> _ = vehicle.autopilot.takeoff(3.0), vehicle.autopilot.arm()
@@ -144,10 +145,7 @@ class SimulatedVehicle:
         ap.estimate = self.estimate
         ap.now = max(ap.now, ap.config.estimator_ready_s)
         s.time = max(s.time, ap.config.estimator_ready_s)
-        ap.armed = True
-        ap.landed = False
-        ap._flew_since_arming = True
-        ap.hold()
+        ap.place_in_air()
         self.controller.reset()
 
     def advance(self, seconds: float) -> None:

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from sim.autopilot import AutopilotConfig, FlightMode, LandedState, OffboardSetpoint, Result
+from sim.px4_types import AutopilotConfig, FlightMode, LandedState, OffboardSetpoint, Result
 from sim.vehicle import SimulatedVehicle, VehicleConfig
 
 

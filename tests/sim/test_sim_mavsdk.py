@@ -126,7 +126,7 @@ def test_denied_and_unsupported_commands_are_acknowledged(port):
 
     with running(SimSettings(base_port=port, speed=1.0, estimator_ready_s=30.0)) as sim:
         asyncio.run(flight(sim.connection_urls[0]))
-        assert sim.links[0].unsupported_commands >= 1
+        assert sim.links[0].commands.unsupported_commands >= 1
 
 
 def test_kill_in_flight_drops_the_vehicle(port):

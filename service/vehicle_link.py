@@ -1,0 +1,237 @@
+"""The MAVSDK plumbing under the drone adapter: the link, its telemetry, one call at a time.
+
+:class:`VehicleLink` owns the ``mavsdk`` objects (style rule 4: nothing else in the service
+touches them) and offers three things to :mod:`service.drone`:
+
+* :attr:`VehicleLink.state`, a :class:`~service.types.DroneState` kept current by one task
+  per telemetry stream (MAVSDK's async generators), plus the raw global position and NED
+  velocity the actions need;
+* :meth:`VehicleLink.call`: one action-plugin call, serialised with the others behind a lock
+  and shielded from cancellation. MAVSDK 4 (the ctypes binding of the C++ core) blocks in
+  its action calls, in executor threads: a cancelled caller leaves the call running, and
+  the lock keeps the next call (a stop's command) behind it, in order;
+* :meth:`VehicleLink.wait_until`: poll the state until a condition holds, failing on a lost
+  link or a deadline.
+
+The link heals itself: MAVSDK keeps listening on the URL; when the vehicle's heartbeats stop
+(MAVSDK notices ~3 s later) ``state.connected`` turns False, and True again when the same
+system is heard again.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import math
+import time
+from collections.abc import AsyncIterator, Awaitable, Callable
+from types import SimpleNamespace
+from typing import Any
+
+from .types import DroneState
+
+log = logging.getLogger(__name__)
+
+
+class LinkError(Exception):
+    """A call or wait that could not complete; the message says why."""
+
+
+def load_mavsdk() -> SimpleNamespace:
+    # mavsdk loads a native library. Importing it when a link starts keeps the domain types
+    # importable by the pure safety gate (service.safety) without it.
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkError
+    from mavsdk.asyncio.plugins.action import ActionAsync, OrbitYawBehavior
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+    return SimpleNamespace(
+        ComponentType=ComponentType,
+        Configuration=Configuration,
+        Mavsdk=Mavsdk,
+        MavsdkError=MavsdkError,
+        ActionAsync=ActionAsync,
+        OrbitYawBehavior=OrbitYawBehavior,
+        TelemetryAsync=TelemetryAsync,
+    )
+
+
+class VehicleLink:
+    """One MAVSDK connection to one autopilot.
+
+    Parameters
+    ----------
+    url : str
+        MAVSDK connection URL, e.g. ``"udpin://0.0.0.0:14540"``.
+    command_timeout_s : float
+        Longest wait for one call (MAVSDK itself gives up after ~2 s without an ACK).
+    """
+
+    def __init__(self, url: str, command_timeout_s: float):
+        self.url = url
+        self.command_timeout_s = command_timeout_s
+        self.state = DroneState()
+        self.global_position: tuple[float, float, float] | None = None  # lat, lon, alt AMSL
+        self.velocity_ned: tuple[float, float, float] | None = None
+        self.mavsdk_types: SimpleNamespace | None = None
+        self._mavsdk: Any = None
+        self._action: Any = None
+        self._tasks: list[asyncio.Task] = []
+        self._calls: set[asyncio.Task] = set()  # MAVSDK calls in flight (in executor threads)
+        self._call_lock: asyncio.Lock | None = None
+        self._status_since = 0.0  # monotonic time of the last STATUSTEXT
+
+    @property
+    def ready(self) -> bool:
+        """Discovered and connected: calls can be made."""
+        return self._action is not None and self.state.connected
+
+    async def start(self) -> None:
+        """Open the connection; discovery and telemetry run in the background.
+
+        Raises
+        ------
+        ConnectionError
+            If MAVSDK cannot open ``url`` (bad URL, port in use).
+        """
+        m = self.mavsdk_types = load_mavsdk()
+        self._call_lock = asyncio.Lock()
+        config = m.Configuration.create_with_component_type(m.ComponentType.GROUND_STATION)
+        self._mavsdk = m.Mavsdk(config)
+        try:
+            await self._mavsdk.add_any_connection(self.url)
+        except m.MavsdkError as error:
+            self._mavsdk.destroy()
+            self._mavsdk = None
+            raise ConnectionError(f"MAVSDK cannot open {self.url!r}: {error}") from error
+        self._tasks.append(asyncio.create_task(self._discover(), name="vehicle-discover"))
+
+    async def close(self) -> None:
+        """Stop telemetry, wait for calls in flight, release MAVSDK."""
+        for task in self._tasks:
+            task.cancel()
+        await asyncio.gather(*self._tasks, return_exceptions=True)
+        if self._calls:  # a blocked MAVSDK call must return before MAVSDK is destroyed
+            await asyncio.wait(self._calls, timeout=self.command_timeout_s)
+        if self._mavsdk is not None:
+            self._mavsdk.destroy()
+            self._mavsdk = None
+        self.state.connected = False
+
+    async def call(self, name: str, fn: Callable[[Any], Awaitable[Any]]) -> Any:
+        """Run ``fn(action_plugin)``, serialised with other calls and shielded from cancel.
+
+        Raises
+        ------
+        LinkError
+            On a timeout or a MAVSDK error (with the autopilot's STATUSTEXT, if it said why).
+        """
+        assert self._call_lock is not None and self.mavsdk_types is not None
+        lock, action, m = self._call_lock, self._action, self.mavsdk_types
+        since = time.monotonic()
+
+        async def locked() -> Any:
+            async with lock:
+                return await fn(action)
+
+        task = asyncio.create_task(locked(), name=f"mavsdk-{name}")
+        self._calls.add(task)
+        task.add_done_callback(self._calls.discard)
+        try:
+            return await asyncio.wait_for(asyncio.shield(task), timeout=self.command_timeout_s)
+        except TimeoutError:
+            raise LinkError(f"{name}: no answer within {self.command_timeout_s:g} s") from None
+        except m.MavsdkError as error:
+            result = getattr(error, "result", None)
+            why = result.name if result is not None else str(error)
+            text = self.state.status_text
+            if text and self._status_since >= since:
+                why = f"{why} ({text})"
+            raise LinkError(f"{name}: {why}") from None
+
+    async def wait_until(
+        self, done: Callable[[DroneState], bool], what: str, timeout: float
+    ) -> None:
+        """Return once ``done(state)``; LinkError if the link drops or ``timeout`` passes."""
+        deadline = time.monotonic() + timeout
+        while not done(self.state):
+            if not self.state.connected:
+                raise LinkError(f"link lost while waiting for {what}")
+            if time.monotonic() >= deadline:
+                raise LinkError(f"timed out after {timeout:g} s waiting for {what}")
+            await asyncio.sleep(0.05)
+
+    async def _discover(self) -> None:
+        m = self.mavsdk_types
+        assert m is not None
+        system = None
+        while system is None:  # negative timeout: wait until an autopilot is heard
+            system = await self._mavsdk.first_autopilot(-1.0)
+            if system is None:
+                await asyncio.sleep(0.5)  # destroy() ends the wait with None
+        self._action = m.ActionAsync(system)
+        telemetry = m.TelemetryAsync(system)
+        self.state.connected = await system.is_connected()
+        log.info("drone: autopilot discovered on %s", self.url)
+        s = self.state
+
+        def connected(value: bool) -> None:
+            if s.connected != value:
+                log.warning("drone: link %s (%s)", "regained" if value else "lost", self.url)
+            s.connected = value
+
+        def position(p: Any) -> None:
+            s.latitude_deg, s.longitude_deg = p.latitude_deg, p.longitude_deg
+            s.relative_altitude_m = p.relative_altitude_m
+            self.global_position = (p.latitude_deg, p.longitude_deg, p.absolute_altitude_m)
+
+        def position_velocity(pv: Any) -> None:
+            p, v = pv.position, pv.velocity
+            s.position_ned = (p.north_m, p.east_m, p.down_m)
+            s.velocity_ned = self.velocity_ned = (v.north_m_s, v.east_m_s, v.down_m_s)
+
+        def armed(value: bool) -> None:
+            s.armed = value
+
+        def in_air(value: bool) -> None:
+            s.in_air = value
+
+        def flight_mode(mode: Any) -> None:
+            s.flight_mode = mode.name
+
+        def battery(b: Any) -> None:
+            s.battery_percent = b.remaining_percent if math.isfinite(b.remaining_percent) else None
+
+        def home(h: Any) -> None:
+            if math.isfinite(h.latitude_deg) and math.isfinite(h.longitude_deg):
+                s.home = (h.latitude_deg, h.longitude_deg, h.absolute_altitude_m)
+
+        def health(value: bool) -> None:
+            s.health_ok = value
+
+        def status_text(t: Any) -> None:
+            s.status_text = t.text
+            self._status_since = time.monotonic()
+
+        streams: list[tuple[AsyncIterator[Any], Callable[[Any], None]]] = [
+            (system.is_connected_state(), connected),
+            (telemetry.subscribe_position(), position),
+            (telemetry.subscribe_position_velocity_ned(), position_velocity),
+            (telemetry.subscribe_armed(), armed),
+            (telemetry.subscribe_in_air(), in_air),
+            (telemetry.subscribe_flight_mode(), flight_mode),
+            (telemetry.subscribe_battery(), battery),
+            (telemetry.subscribe_home(), home),
+            (telemetry.subscribe_health_all_ok(), health),
+            (telemetry.subscribe_status_text(), status_text),
+        ]
+        for stream, apply in streams:
+            self._tasks.append(asyncio.create_task(self._follow(stream, apply)))
+
+    async def _follow(self, stream: AsyncIterator[Any], apply: Callable[[Any], None]) -> None:
+        """Apply each item of a telemetry stream to the state until cancelled."""
+        async for item in stream:
+            try:
+                apply(item)
+            except (AttributeError, TypeError, ValueError):  # one odd message, not the stream
+                log.exception("drone: bad telemetry item %r", item)
+            self.state.updated_monotonic = time.monotonic()
