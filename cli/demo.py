@@ -64,11 +64,16 @@ def _publish(endpoint: str, track, started: threading.Event, t0: list[float]) ->
     """The scripted tracker: a Zenoh peer publishing frames in real time."""
     import zenoh
 
+    from contract import keys
     from contract.session import make_config
-    from tracker.publish import publish_tracks
+    from tracker.publish import publish_tracks, wait_for_subscriber
 
     with zenoh.open(make_config("peer", connect=[endpoint])) as session:
-        time.sleep(0.5)  # let the peers meet before the first frame
+        # The service must be subscribed before the first frame (Zenoh drops earlier puts),
+        # and the demo's clock starts at the first frame.
+        probe = session.declare_publisher(keys.joints(USER))
+        wait_for_subscriber(probe, 10.0)
+        probe.undeclare()
         t0.append(time.monotonic())
         started.set()
         publish_tracks(session, USER, [track], user_ned=USER_POSITION_NED, clock_origin=t0[0])

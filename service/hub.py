@@ -41,8 +41,12 @@ class UserState:
 
 @dataclass
 class HubMetrics:
+    """Counters of everything that came in; drops by kind: ``"key"`` (not a user's joint
+    key), ``"payload"`` (malformed), ``"capacity"`` (more users than allowed)."""
+
     frames_in: int = 0
-    frames_dropped: int = 0  # malformed payloads
+    frames_dropped: int = 0
+    dropped_by_kind: dict[str, int] = field(default_factory=dict)
     decisions: int = 0
     last_error: str = ""
 
@@ -64,16 +68,18 @@ class StreamHub:
             self.metrics.frames_in += 1
             try:
                 check_user(user)
+            except ValueError as error:
+                self._drop("key", str(error))
+                return None
+            try:
                 frame = decode_frame(payload)
-            except (PayloadError, ValueError) as error:
-                self.metrics.frames_dropped += 1
-                self.metrics.last_error = f"{user}: {error}"
+            except PayloadError as error:
+                self._drop("payload", f"{user}: {error}")
                 return None
             state = self._users.get(user)
             if state is None:
                 if len(self._users) >= self.max_users:
-                    self.metrics.frames_dropped += 1
-                    self.metrics.last_error = f"{user}: more than {self.max_users} users"
+                    self._drop("capacity", f"{user}: more than {self.max_users} users")
                     return None
                 state = UserState(DecisionMaker(self.model, self.config, JOINTS))
                 self._users[user] = state
@@ -86,6 +92,17 @@ class StreamHub:
                 state.history.append(decision)
                 self.metrics.decisions += 1
             return decision
+
+    def reject_key(self, key: str) -> None:
+        """Count a sample on a key that names no user (``pantomime/<bad>/joints``)."""
+        with self._lock:
+            self.metrics.frames_in += 1
+            self._drop("key", f"{key!r} is not pantomime/<user>/joints")
+
+    def _drop(self, kind: str, why: str) -> None:
+        self.metrics.frames_dropped += 1
+        self.metrics.dropped_by_kind[kind] = self.metrics.dropped_by_kind.get(kind, 0) + 1
+        self.metrics.last_error = why
 
     def users(self) -> list[str]:
         with self._lock:

@@ -61,7 +61,7 @@ class ZenohBridge:
     def _on_joints(self, sample: zenoh.Sample) -> None:
         user = keys.user_of(str(sample.key_expr))
         if user is None:
-            self.hub.metrics.frames_dropped += 1
+            self.hub.reject_key(str(sample.key_expr))
             return
         decision = self.hub.ingest(user, sample.payload.to_bytes())
         if decision is None or self.session is None:

@@ -68,3 +68,20 @@ async def wait_for(stream, predicate, timeout: float = 20.0):
         raise AssertionError("stream ended")
 
     return await asyncio.wait_for(first(), timeout)
+
+
+async def sim_sleep(runner, seconds: float, timeout: float | None = None) -> None:
+    """Wait until ``seconds`` of *simulated* time have passed on ``runner`` (a SimRunner).
+
+    Tests wait on the clock the vehicle runs on: a loaded machine makes the simulator drop
+    time when it falls behind, so wall-clock sleeps would see less flight than they assume.
+    ``timeout`` (wall seconds) defaults to ten times the nominal wall time plus 10 s.
+    """
+    start = runner.sim_time
+    speed = runner.settings.speed or 1.0
+    limit = timeout if timeout is not None else 10.0 * seconds / speed + 10.0
+    deadline = asyncio.get_running_loop().time() + limit
+    while runner.sim_time - start < seconds:
+        if asyncio.get_running_loop().time() > deadline:
+            raise AssertionError(f"{seconds} simulated s did not pass within {limit:.0f} wall s")
+        await asyncio.sleep(0.01)

@@ -136,9 +136,7 @@ def publish_tracks(
     publisher = session.declare_publisher(
         keys.joints(user), congestion_control=zenoh.CongestionControl.BLOCK
     )
-    deadline = time.monotonic() + wait_for_subscriber_s
-    while not publisher.matching_status.matching and time.monotonic() < deadline:
-        time.sleep(0.05)
+    wait_for_subscriber(publisher, wait_for_subscriber_s)
     origin = time.monotonic() if clock_origin is None else clock_origin
 
     def send(frame: PacedFrame) -> None:
@@ -151,6 +149,20 @@ def publish_tracks(
         publisher.undeclare()
     drain(session, user, drain_s)
     return sent
+
+
+def wait_for_subscriber(publisher, timeout_s: float) -> bool:
+    """Wait (``timeout_s`` at most) until a Zenoh ``publisher`` has a matching subscriber.
+
+    Zenoh drops what is put before a subscriber's declaration has reached the publishing
+    session; a condition to wait on, where a fixed sleep would only guess.
+    """
+    deadline = time.monotonic() + timeout_s
+    while not publisher.matching_status.matching:
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.02)
+    return True
 
 
 def drain(session, user: str, timeout_s: float = DRAIN_S) -> None:

@@ -152,8 +152,15 @@ def test_select_parameters_uses_training_data_and_reports_all():
     def make(k):
         return Pipeline([("f", StackedPCA(n_modes=1)), ("knn", KNeighborsClassifier(k))])
 
-    best, scores = select_parameters(make, [{"k": 1}, {"k": 3}], X, y, 3, 0)
-    assert best in ({"k": 1}, {"k": 3}) and len(scores) == 2
+    # k = 23 of 24 training windows is nearly a vote of everything; k = 1
+    # separates the three shapes. The worse entry is listed first: order must not decide.
+    best, scores = select_parameters(make, [{"k": 23}, {"k": 1}], X, y, 3, 0)
+    assert best == {"k": 1}
+    assert [s["params"] for s in scores] == [{"k": 23}, {"k": 1}]
+    assert scores[1]["accuracy"] > 0.9 and scores[0]["accuracy"] < scores[1]["accuracy"] - 0.2
+    # On a tie the first entry wins (list simpler models first).
+    tied, _ = select_parameters(make, [{"k": 1}, {"k": 1}], X, y, 3, 0)
+    assert tied == {"k": 1}
 
 
 @dataclass

@@ -17,7 +17,7 @@ from recogniser.synthetic_flights import synthetic_behaviours  # noqa: E402
 from service.main import serving  # noqa: E402
 from service.settings import ServiceSettings  # noqa: E402
 from service.testing import loopback_endpoint  # noqa: E402
-from tracker.publish import drain  # noqa: E402
+from tracker.publish import drain, wait_for_subscriber  # noqa: E402
 from tracker.scripted_mime import scripted_session  # noqa: E402
 
 TOKEN = "test-token-123"
@@ -44,13 +44,11 @@ async def _publish_mime(endpoint: str, user: str, behaviours=("take_off",)) -> i
 
     def publish():
         with zenoh.open(make_config(connect=[endpoint])) as session:
-            import time
-
-            time.sleep(0.3)
+            publisher = session.declare_publisher(keys.joints(user), congestion_control=block)
+            assert wait_for_subscriber(publisher, 10.0)
             for seq, (t, frame) in enumerate(zip(track.times, track.positions, strict=True)):
-                payload = encode_frame(t, frame, seq, user_ned=USER_NED)
-                session.put(keys.joints(user), payload, congestion_control=block)
-            session.put(keys.joints(user), b"{broken", congestion_control=block)
+                publisher.put(encode_frame(t, frame, seq, user_ned=USER_NED))
+            publisher.put(b"{broken")
             drain(session, user)  # the service has them all before the session closes
 
     await asyncio.get_running_loop().run_in_executor(None, publish)

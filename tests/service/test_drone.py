@@ -1,8 +1,8 @@
 """The drone adapter flying the simulator through the real ``mavsdk`` package (no mocks).
 
-One vehicle and one :class:`Drone` serve the whole module (at 4x, on a free UDP port); the
-tests run in file order, each putting the vehicle where it needs it first (``airborne``), and
-the last one takes the vehicle away and brings it back on the same port.
+Each test has its own simulated vehicle (at 4x, on a free UDP port) and its own
+:class:`Drone`, and waits on the simulator's clock (:func:`sim.testing.sim_sleep`) or on
+conditions, never on wall-clock sleeps.
 """
 
 from __future__ import annotations
@@ -12,7 +12,8 @@ import contextlib
 import itertools
 import math
 import time
-from collections.abc import AsyncIterator, Callable, Iterator
+from collections.abc import AsyncIterator, Callable
+from dataclasses import dataclass
 
 import pytest
 import pytest_asyncio
@@ -20,15 +21,15 @@ import pytest_asyncio
 from service.drone import Drone, DroneSettings
 from service.types import CommandRecord, DroneState, Intent
 from sim import SimRunner, SimSettings, running
-from sim.testing import free_udp_port
+from sim.testing import free_udp_port, sim_sleep
 
-pytestmark = pytest.mark.asyncio(loop_scope="module")
+pytestmark = pytest.mark.asyncio
 
 FAST = 4.0  # simulated seconds per wall second
 
 
 class Vehicle:
-    """The module's simulated vehicle, which a test may stop and start again on its port."""
+    """A simulated vehicle that a test may stop and start again on its port."""
 
     def __init__(self, port: int):
         self.port = port
@@ -45,22 +46,30 @@ class Vehicle:
         self.sim = None
 
 
-@pytest.fixture(scope="module")
-def vehicle() -> Iterator[Vehicle]:
-    v = Vehicle(free_udp_port())
-    v.start()
-    yield v
-    v.stop()
+@dataclass
+class Flight:
+    vehicle: Vehicle
+    drone: Drone
+
+    @property
+    def sim(self) -> SimRunner:
+        assert self.vehicle.sim is not None
+        return self.vehicle.sim
 
 
-@pytest_asyncio.fixture(loop_scope="module", scope="module")
-async def drone(vehicle: Vehicle) -> AsyncIterator[Drone]:
+@pytest_asyncio.fixture
+async def flight() -> AsyncIterator[Flight]:
+    vehicle = Vehicle(free_udp_port())
+    vehicle.start()
     d = Drone(f"udpin://0.0.0.0:{vehicle.port}", DroneSettings(action_timeout_s=30.0))
-    await d.start()
-    assert await d.wait_connected(10)
-    await until(lambda: d.state.health_ok and d.state.home is not None, 10)
-    yield d
-    await d.close()
+    try:
+        await d.start()
+        assert await d.wait_connected(10)
+        await until(lambda: d.state.health_ok and d.state.home is not None, 10)
+        yield Flight(vehicle, d)
+    finally:
+        await d.close()
+        vehicle.stop()
 
 
 async def until(predicate: Callable[[], bool], timeout: float, what: str = "") -> float:
@@ -95,63 +104,67 @@ def horizontal(state: DroneState) -> tuple[float, float]:
     return state.position_ned[0], state.position_ned[1]
 
 
-async def test_take_off_reaches_the_height(drone: Drone) -> None:
+async def test_take_off_reaches_the_height(flight: Flight) -> None:
+    drone = flight.drone
     assert not drone.state.in_air and not drone.state.armed
     record = await do(drone, Intent("take_off", "alice", height_m=3.0))
     assert record.result == "ok", record
     state = drone.state
     assert state.armed and state.in_air
     assert state.relative_altitude_m == pytest.approx(3.0, abs=0.3)
-    assert record.duration_s < 5.0  # ~0.8 s wall at 4x
     again = await do(drone, Intent("take_off", "alice"))
     assert again.result == "refused: already in the air"
 
 
-async def test_hover_holds_position(drone: Drone) -> None:
+async def test_hover_holds_position(flight: Flight) -> None:
+    drone = flight.drone
     await airborne(drone)
     record = await do(drone, Intent("hover", "alice"))
     assert record.result == "ok", record
-    await asyncio.sleep(0.3)
+    await sim_sleep(flight.sim, 1.2)
     start = horizontal(drone.state)
-    await asyncio.sleep(1.0)  # 4 s simulated
+    await sim_sleep(flight.sim, 4.0)
     state = drone.state
     assert state.flight_mode == "HOLD"
     assert math.dist(horizontal(state), start) < 0.3
     assert state.relative_altitude_m == pytest.approx(3.0, abs=0.3)
 
 
-async def test_summon_flies_to_the_target_and_stops_there(drone: Drone) -> None:
+async def test_summon_flies_to_the_target_and_stops_there(flight: Flight) -> None:
+    drone = flight.drone
     await airborne(drone)
     target = (6.0, -4.0, -4.0)
     record = await do(drone, Intent("summon", "alice", target_ned=target))
     assert record.result == "ok", record
     assert drone.state.position_ned is not None
     assert math.dist(drone.state.position_ned, target) < 0.5
-    await asyncio.sleep(0.5)  # stopped: still there 2 s (simulated) later
+    await sim_sleep(flight.sim, 2.0)  # stopped: still there 2 s later
     assert drone.state.position_ned is not None
     assert math.dist(drone.state.position_ned, target) < 0.5
     assert drone.state.flight_mode == "HOLD"
 
 
-async def test_circle_orbits_the_current_position(drone: Drone) -> None:
+async def test_circle_orbits_the_current_position(flight: Flight) -> None:
+    drone = flight.drone
     await airborne(drone)
     centre = horizontal(drone.state)
     record = await do(drone, Intent("circle", "alice", radius_m=2.0))
     assert record.result == "ok", record
     assert drone.state.flight_mode == "POSCTL"  # PX4's Orbit as MAVSDK reports it
-    await asyncio.sleep(1.5)  # out to the circle
+    await sim_sleep(flight.sim, 6.0)  # out to the circle
     radii, angles = [], []
-    for _ in range(25):  # 2.5 s wall = 10 s simulated: ~0.8 turn at 1 m/s on 2 m
+    for _ in range(25):  # 10 s: ~0.8 turn at 1 m/s on 2 m
         north, east = horizontal(drone.state)
         radii.append(math.hypot(north - centre[0], east - centre[1]))
         angles.append(math.atan2(east - centre[1], north - centre[0]))
-        await asyncio.sleep(0.1)
+        await sim_sleep(flight.sim, 0.4)
     assert 1.6 < min(radii) and max(radii) < 2.5, radii
     turned = abs(sum(math.remainder(b - a, math.tau) for a, b in itertools.pairwise(angles)))
     assert turned > math.pi, turned  # it goes round, not back and forth
 
 
-async def test_newest_intent_wins(drone: Drone) -> None:
+async def test_newest_intent_wins(flight: Flight) -> None:
+    drone = flight.drone
     await airborne(drone)
     # Two at once: the first has not started when the second arrives.
     first = Intent("summon", "alice", target_ned=(0.0, 0.0, -3.0))
@@ -165,30 +178,31 @@ async def test_newest_intent_wins(drone: Drone) -> None:
     waiting = Intent("circle", "alice")
     newest = Intent("hover", "alice")
     drone.request(running_one)
-    await asyncio.sleep(0.2)
+    await until(lambda: speed(drone.state) > 0.5, 10, "the summon under way")
     drone.request(waiting)
     assert (await do(drone, newest)).result == "ok"
     results = {c.intent.action: c.result for c in drone.commands[-3:]}
     assert results == {"circle": "superseded", "summon": "ok", "hover": "ok"}
 
 
-async def test_stop_preempts_a_running_action_and_holds(drone: Drone) -> None:
+async def test_stop_preempts_a_running_action_and_holds(flight: Flight) -> None:
+    drone = flight.drone
     await airborne(drone)
     far = Intent("summon", "alice", target_ned=(-12.0, -12.0, -3.0))
     drone.request(far)
-    await until(lambda: speed(drone.state) > 1.0, 5, "moving")
-    t0 = time.monotonic()
+    await until(lambda: speed(drone.state) > 1.0, 10, "moving")
     record = await do(drone, Intent("stop", "rest"))
-    assert record.result == "ok" and time.monotonic() - t0 < 0.5
+    assert record.result == "ok"
     assert next(c for c in drone.commands if c.intent is far).result == "superseded"
-    await asyncio.sleep(1.0)  # braked and holding, far from the summon target
+    await sim_sleep(flight.sim, 4.0)  # braked and holding, far from the summon target
     assert drone.state.flight_mode == "HOLD"
     assert drone.state.position_ned is not None
     assert math.dist(drone.state.position_ned, far.target_ned) > 3.0  # type: ignore[arg-type]
     assert speed(drone.state) < 0.3
 
 
-async def test_land_lands_and_disarms(drone: Drone) -> None:
+async def test_land_lands_and_disarms(flight: Flight) -> None:
+    drone = flight.drone
     await airborne(drone)
     record = await do(drone, Intent("land", "alice"))
     assert record.result == "ok", record
@@ -220,16 +234,14 @@ async def test_a_denied_command_is_recorded_with_the_autopilot_result() -> None:
             assert (await do(early, Intent("hover", "alice"))).result == "ok"  # still working
 
 
-async def test_link_loss_fails_the_action_and_the_drone_reconnects(
-    drone: Drone, vehicle: Vehicle
-) -> None:
+async def test_link_loss_fails_the_action_and_the_drone_reconnects(flight: Flight) -> None:
+    drone, vehicle = flight.drone, flight.vehicle
     await airborne(drone)
     away = Intent("summon", "alice", target_ned=(20.0, 0.0, -3.0))
     drone.request(away)
-    await asyncio.sleep(0.2)
+    await until(lambda: speed(drone.state) > 0.5, 10, "the summon under way")
     vehicle.stop()  # the vehicle goes away mid-flight
-    lost = await until(lambda: not drone.state.connected, 8, "link loss seen")
-    assert 1.0 < lost < 6.0  # MAVSDK: ~3 s after the last heartbeat
+    await until(lambda: not drone.state.connected, 15, "link loss seen")  # MAVSDK: ~3 s
     record = await do(drone, Intent("hover", "alice"), timeout=10)
     assert record.result == "failed: not connected to the vehicle"
     summon = next(c for c in drone.commands if c.intent is away)

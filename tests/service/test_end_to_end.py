@@ -7,7 +7,6 @@ publishes in real time, as a tracker would.
 
 import asyncio
 import threading
-import time
 
 import httpx
 import pytest
@@ -25,7 +24,7 @@ from service.settings import ServiceSettings  # noqa: E402
 from service.testing import loopback_endpoint, poll_until_async  # noqa: E402
 from sim import SimSettings, running  # noqa: E402
 from sim.testing import free_udp_port  # noqa: E402
-from tracker.publish import publish_tracks  # noqa: E402
+from tracker.publish import publish_tracks, wait_for_subscriber  # noqa: E402
 from tracker.scripted_mime import scripted_session  # noqa: E402
 
 TOKEN = "end-to-end-token"
@@ -34,8 +33,7 @@ TOKEN = "end-to-end-token"
 def _publish_real_time(endpoint: str, user: str, track) -> None:
     """Publish like a tracker: in real time, stamped with the publisher's monotonic clock."""
     with zenoh.open(make_config(connect=[endpoint])) as session:
-        time.sleep(0.3)
-        publish_tracks(session, user, [track])
+        publish_tracks(session, user, [track], wait_for_subscriber_s=10.0)
 
 
 def test_a_mimed_take_off_flies_the_vehicle_and_the_gates_hold(tmp_path):
@@ -100,8 +98,9 @@ def test_a_mimed_take_off_flies_the_vehicle_and_the_gates_hold(tmp_path):
                     )
                     # A stop on Zenoh always works: gestures off, the drone holds.
                     with zenoh.open(make_config(connect=[endpoint])) as operator:
-                        time.sleep(0.3)
-                        operator.put(keys.STOP, b"")
+                        stop = operator.declare_publisher(keys.STOP)
+                        assert wait_for_subscriber(stop, 10.0)
+                        stop.put(b"")
                         assert await poll_until_async(
                             lambda: service.intents[-1]["action"] == "stop", 5
                         )

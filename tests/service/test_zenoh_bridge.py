@@ -2,7 +2,6 @@
 
 import json
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -18,6 +17,7 @@ from recogniser.synthetic_flights import synthetic_behaviours  # noqa: E402
 from service.hub import StreamHub  # noqa: E402
 from service.testing import loopback_endpoint, poll_until  # noqa: E402
 from service.zenoh_bridge import ZenohBridge  # noqa: E402
+from tracker.publish import wait_for_subscriber  # noqa: E402
 from tracker.scripted_mime import scripted_session  # noqa: E402
 
 
@@ -41,23 +41,24 @@ def test_published_joints_become_published_and_queryable_behaviours(model):
     with ZenohBridge(hub, make_config(listen=[endpoint]), on_stop=stops.append):
         with zenoh.open(make_config(connect=[endpoint])) as tracker:
             subscriber = tracker.declare_subscriber(keys.behaviour("alice"), on_behaviour)
-            time.sleep(0.5)  # let the peers connect and declarations propagate
             track, _ = scripted_session(("take_off",), random_state=2)
             publisher = tracker.declare_publisher(keys.joints("alice"))
+            assert wait_for_subscriber(publisher, 10.0)
             for seq, (t, frame) in enumerate(zip(track.times, track.positions, strict=True)):
                 publisher.put(encode_frame(t, frame, seq))
             # Bad input on the same stream: malformed JSON, NaN joints, a bad user key.
             publisher.put(b"{not json")
             tracker.put("pantomime/bad user/joints", b"{}")
             publisher.put(encode_frame(track.times[-1] + 1, np.full((11, 3), np.nan)))
-            assert poll_until(lambda: hub.metrics.frames_in >= track.n_frames + 2)
+            assert poll_until(lambda: hub.metrics.frames_in == track.n_frames + 3)
             assert poll_until(lambda: any(m["behaviour"] == "take_off" for m in received))
             tracker.put(keys.STOP, b"")
             replies = list(tracker.get(keys.ALL_BEHAVIOURS, timeout=5.0))
             subscriber.undeclare()
             publisher.undeclare()
-    assert hub.metrics.frames_dropped >= 1
-    assert "not JSON" in hub.metrics.last_error or hub.metrics.last_error
+    # Exactly the two broken ones are dropped (the NaN frame is valid: nobody tracked).
+    assert hub.metrics.frames_dropped == 2
+    assert hub.metrics.dropped_by_kind == {"payload": 1, "key": 1}
     with lock:
         message = next(m for m in received if m["behaviour"] == "take_off")
     assert message["user"] == "alice" and message["confidence"] >= 0.6

@@ -53,7 +53,7 @@ class RawStation:
         self.seen.extend(got)
         return got
 
-    def wait(self, kind: str, seconds: float = 5.0, predicate=lambda m: True):
+    def wait(self, kind: str, seconds: float = 10.0, predicate=lambda m: True):
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             for msg in self.receive(0.05):
@@ -64,7 +64,7 @@ class RawStation:
     def command(self, command: int, *params: float, sysid: int = 1) -> int:
         params = (list(params) + [0.0] * 7)[:7]
         self.mav.command_long_send(sysid, 1, command, 0, *params)
-        ack = self.wait("COMMAND_ACK", 3.0, lambda m: m.command == command)
+        ack = self.wait("COMMAND_ACK", 10.0, lambda m: m.command == command)
         return ack.result
 
     def heartbeat(self) -> None:
@@ -104,7 +104,7 @@ def test_garbage_and_malformed_mavlink_never_crash_the_vehicle(port, station):
         assert sim.links[0].bad_packets >= 5
         assert station.command(400, 1.0) == mavlink.MAV_RESULT_ACCEPTED
         assert station.command(22, *([math.nan] * 6), 489.4 + 3.0) == mavlink.MAV_RESULT_ACCEPTED
-        station.wait("GLOBAL_POSITION_INT", 15.0, lambda m: abs(m.relative_alt / 1000 - 3.0) < 0.2)
+        station.wait("GLOBAL_POSITION_INT", 30.0, lambda m: abs(m.relative_alt / 1000 - 3.0) < 0.2)
         assert sim._thread is not None and sim._thread.is_alive()
 
 

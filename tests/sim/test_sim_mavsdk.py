@@ -14,8 +14,9 @@ from mavsdk.asyncio.plugins.action import ActionError, ActionResult, OrbitYawBeh
 from mavsdk.asyncio.plugins.offboard import VelocityNedYaw
 from mavsdk.asyncio.plugins.telemetry import FlightMode, LandedState
 
+from service.testing import poll_until
 from sim import SimSettings, running
-from sim.testing import ground_station, wait_for
+from sim.testing import ground_station, sim_sleep, wait_for
 
 FAST = 4.0  # simulated seconds per wall second
 
@@ -25,8 +26,8 @@ def settings(port: int, **overrides) -> SimSettings:
 
 
 def test_full_flight_arm_takeoff_hold_goto_offboard_orbit_land_disarm(port):
-    async def flight(url: str) -> None:
-        async with ground_station(url) as gs:
+    async def flight(sim) -> None:
+        async with ground_station(sim.connection_urls[0]) as gs:
             tel, act, off = gs.telemetry, gs.action, gs.offboard
             await wait_for(tel.subscribe_health_all_ok(), bool, 10)
             assert await tel.landed_state() == LandedState.ON_GROUND
@@ -43,7 +44,7 @@ def test_full_flight_arm_takeoff_hold_goto_offboard_orbit_land_disarm(port):
             assert await tel.in_air()
 
             await act.hold()
-            await asyncio.sleep(1.0)  # 4 s simulated
+            await sim_sleep(sim, 4.0)
             pv = await tel.position_velocity_ned()
             assert math.hypot(pv.position.north_m, pv.position.east_m) < 0.2
             assert pv.position.down_m == pytest.approx(-4.0, abs=0.2)
@@ -68,13 +69,13 @@ def test_full_flight_arm_takeoff_hold_goto_offboard_orbit_land_disarm(port):
             await off.set_velocity_ned(VelocityNedYaw(0.0, 2.0, 0.0, 90.0))
             await off.start()
             await wait_for(tel.subscribe_flight_mode(), lambda m: m == FlightMode.OFFBOARD, 5)
-            await asyncio.sleep(1.5)
+            await sim_sleep(sim, 6.0)
             velocity = await tel.velocity_ned()
             assert velocity.east_m_s == pytest.approx(2.0, abs=0.25)
             assert abs(velocity.north_m_s) < 0.25
             await off.stop()
             await wait_for(tel.subscribe_flight_mode(), lambda m: m == FlightMode.HOLD, 5)
-            await asyncio.sleep(1.0)  # brake and settle
+            await sim_sleep(sim, 4.0)  # brake and settle
 
             here = await tel.position()
             centre = (await tel.position_velocity_ned()).position
@@ -87,13 +88,13 @@ def test_full_flight_arm_takeoff_hold_goto_offboard_orbit_land_disarm(port):
                 here.absolute_altitude_m,
             )
             await wait_for(tel.subscribe_flight_mode(), lambda m: m == FlightMode.POSCTL, 5)
-            await asyncio.sleep(3.0)  # 12 s simulated: out to the circle and around
+            await sim_sleep(sim, 12.0)  # out to the circle and around
             radii = []
             for _ in range(10):
                 p = (await tel.position_velocity_ned()).position
                 radii.append(math.hypot(p.north_m - centre.north_m, p.east_m - centre.east_m))
                 assert p.down_m == pytest.approx(centre.down_m, abs=0.3)  # level circle
-                await asyncio.sleep(0.1)
+                await sim_sleep(sim, 0.4)
             assert 4.6 < min(radii) and max(radii) < 5.5, radii
 
             await act.land()
@@ -105,7 +106,7 @@ def test_full_flight_arm_takeoff_hold_goto_offboard_orbit_land_disarm(port):
             assert not await tel.in_air()
 
     with running(settings(port)) as sim:
-        asyncio.run(flight(sim.connection_urls[0]))
+        asyncio.run(flight(sim))
         assert sim.vehicles[0].state.on_ground
 
 
@@ -187,9 +188,5 @@ def test_lost_ground_station_link_returns_to_launch(port):
     with running(settings(port, **overrides)) as sim:
         asyncio.run(take_off_then_vanish(sim.connection_urls[0]))
         ap = sim.vehicles[0].autopilot
-        for _ in range(100):
-            if ap.mode.name == "RTL":
-                break
-            asyncio.run(asyncio.sleep(0.05))
-        assert ap.mode.name == "RTL"
+        assert poll_until(lambda: ap.mode.name == "RTL", 20.0)
         assert ap.failsafe

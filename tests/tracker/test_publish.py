@@ -108,8 +108,9 @@ def test_published_recordings_reach_the_service_and_are_recognised(model) -> Non
     track, _ = scripted_session(("take_off",), random_state=2)
     with ZenohBridge(hub, make_config(listen=[endpoint])):
         with zenoh.open(make_config(connect=[endpoint])) as session:
-            time.sleep(0.5)
-            sent = publish_tracks(session, "carol", [track, track], speed=4.0, user_ned=(5, 1, 0))
+            sent = publish_tracks(
+                session, "carol", [track, track], 4.0, (5, 1, 0), wait_for_subscriber_s=10.0
+            )
             assert poll_until(lambda: hub.metrics.frames_in >= sent)
     assert sent == 2 * track.n_frames
     assert hub.metrics.frames_dropped == 0 and hub.rejected_frames() == 0  # stamps increase
@@ -214,7 +215,7 @@ def test_a_tracker_started_before_its_router_waits_for_it(model) -> None:
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     try:
-        time.sleep(3.0)  # the tracker is up and failing to connect
+        time.sleep(3.0)  # the scenario: for 3 s the tracker runs with no router to reach
         assert tracker.poll() is None
         hub = StreamHub(*model)
         with ZenohBridge(hub, make_config("router", listen=[endpoint])):
