@@ -10,6 +10,7 @@ import argparse
 import asyncio
 import contextlib
 import logging
+import signal
 import sys
 from collections.abc import AsyncIterator
 
@@ -19,6 +20,16 @@ from .api import create_app
 from .runtime import Service
 from .settings import ServiceSettings, load_settings
 
+log = logging.getLogger(__name__)
+
+
+class _Server(uvicorn.Server):
+    """uvicorn without its signal handlers (the service owns the process's signals)."""
+
+    @contextlib.contextmanager
+    def capture_signals(self):
+        yield
+
 
 @contextlib.asynccontextmanager
 async def serving(settings: ServiceSettings, **service_args) -> AsyncIterator[tuple[Service, str]]:
@@ -27,7 +38,7 @@ async def serving(settings: ServiceSettings, **service_args) -> AsyncIterator[tu
         config = uvicorn.Config(
             create_app(service), host=settings.host, port=settings.port, log_level="warning"
         )
-        server = uvicorn.Server(config)
+        server = _Server(config)
         task = asyncio.create_task(server.serve())
         while not server.started:
             if task.done():
@@ -41,7 +52,13 @@ async def serving(settings: ServiceSettings, **service_args) -> AsyncIterator[tu
             await task
 
 
-async def main(settings: ServiceSettings) -> None:
+async def main(settings: ServiceSettings, stop: asyncio.Event | None = None) -> None:
+    """Serve until ``stop`` is set (default: until SIGINT or SIGTERM)."""
+    stop = stop if stop is not None else asyncio.Event()
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        with contextlib.suppress(NotImplementedError, RuntimeError):  # not the main thread
+            loop.add_signal_handler(sig, stop.set)
     async with serving(settings) as (service, url):
         drone = settings.drone_url or "no vehicle"
         print(f"pantomime service: REST {url} (docs {url}/docs), drone {drone}", flush=True)
@@ -50,7 +67,8 @@ async def main(settings: ServiceSettings) -> None:
             f"control token {'set' if settings.token else 'NOT set: control endpoints refuse'}",
             flush=True,
         )
-        await asyncio.Event().wait()
+        await stop.wait()
+        log.info("stopping")
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
