@@ -18,9 +18,10 @@ def load_any(path: str | Path) -> list[JointTrack]:
 
     Understood: a recording folder (with ``manifest.json``), a recording CSV, and the
     dataset files of :mod:`tracker.importers` (MSRC-12 ``.csv``/``.csv.xz``, UTKinect
-    ``joints_*.txt``, NATOPS ``.ts``, Kinect v2 CSV). A folder without a manifest gives the
-    tracks of every understood file directly inside it, in name order (other files, such as
-    a ``SOURCE.txt`` or MSRC-12 ``.tagstream``, are passed over).
+    ``joints_*.txt``, MSR Action3D ``*_skeleton3D.txt``, NATOPS ``.ts``, Kinect v2 CSV). A
+    folder without a manifest gives the tracks of every understood file directly inside it,
+    in name order (other files, such as a ``SOURCE.txt`` or MSRC-12 ``.tagstream``, are
+    passed over).
     """
     path = Path(path)
     if path.is_dir():
@@ -40,7 +41,7 @@ def load_any(path: str | Path) -> list[JointTrack]:
     if loader is None:
         raise RecordingError(
             "is not a format pantomime can read (recording folder or CSV, MSRC-12, "
-            "UTKinect, NATOPS .ts, Kinect v2 CSV)",
+            "UTKinect, MSR Action3D, NATOPS .ts, Kinect v2 CSV)",
             str(path),
         )
     return loader(path)
@@ -68,6 +69,8 @@ def _loader_for(path: Path) -> Callable[[Path], list[JointTrack]] | None:
         return lambda p: [importers.load_msrc12(p)]
     if name.endswith(".txt") and len(first.split()) == importers.UTKINECT_COLUMNS:
         return lambda p: [importers.load_utkinect(p)]
+    if name.endswith(".txt") and importers.msr_action3d.is_msr_action3d(first):
+        return lambda p: [importers.load_msr_action3d(p)]
     return None
 
 

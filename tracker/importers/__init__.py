@@ -8,6 +8,7 @@ each importer makes are in its module docstring and in ``docs/recordings.md``.
 
 from ._kinect import KINECT_V1_JOINTS, KINECT_V2_JOINTS, V1_TO_CANONICAL, V2_TO_CANONICAL
 from .kinect2 import KINECT2_COLUMNS, load_kinect2
+from .msr_action3d import ACTIONS, CIRCLE_ACTION, MSR_JOINTS, load_msr_action3d
 from .msrc12 import (
     GESTURES,
     MSRC12_COLUMNS,
@@ -26,17 +27,21 @@ from .utkinect import (
 )
 
 __all__ = [
+    "ACTIONS",
+    "CIRCLE_ACTION",
     "GESTURES",
     "KINECT2_COLUMNS",
     "KINECT_V1_JOINTS",
     "KINECT_V2_JOINTS",
     "MSRC12_COLUMNS",
+    "MSR_JOINTS",
     "UTKINECT_COLUMNS",
     "V1_TO_CANONICAL",
     "V2_TO_CANONICAL",
     "ActionPoint",
     "Segment",
     "load_kinect2",
+    "load_msr_action3d",
     "load_msrc12",
     "load_msrc12_action_points",
     "load_natops",
