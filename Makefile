@@ -18,8 +18,8 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP)
-	$(BIN)/ruff check recogniser contract tracker sim service tests bench
-	$(BIN)/ruff format --check recogniser contract tracker sim service tests bench
+	$(BIN)/ruff check recogniser contract tracker sim service evaluation tests bench
+	$(BIN)/ruff format --check recogniser contract tracker sim service evaluation tests bench
 	$(BIN)/mypy
 
 demo: $(STAMP)
