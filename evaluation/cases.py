@@ -12,9 +12,10 @@ seconds of non-mime motion it exposes. The ground truth of real data is derived 
   ``bench.false_command_bench``.
 * **Real mimes** (MSR Action3D a09 "draw circle" takes: circle; ``Ges04_comehere``: summon).
   Nobody marked their strokes, so the stroke is taken from the data: the moving hand is the
-  one that rises most above where it starts, and the stroke runs from the first to the last
-  frame in which it is above halfway between its starting height and its highest point. The
-  episode is the whole take.
+  one (relative to the torso) that goes farthest from where it starts, and the stroke runs
+  from the first to the last frame in which it is at least a quarter of that farthest
+  distance away. That keeps a big frontal circle whose bottom passes near the resting hand
+  (s04) whole, and leaves out most of the raising and lowering. The episode is the whole take.
 * **Short takes are padded** (MSR Action3D, 1.6-3.5 s; LabanotationSuite): the first frame is
   held for 1.5 s before and the last for 1.5 s after, at the take's frame rate, as if the
   person stood still (the takes start and end with the arms down). Without it the stream
@@ -50,6 +51,7 @@ from .splits import Dataset, Part, part_of, seeds
 from .truth import MimeTruth, NonMimeSpan
 
 PAD_SECONDS = 1.5
+STROKE_FRACTION = 0.25
 MAX_GAP = 0.5
 BETWEEN = "(between actions)"
 COMEHERE = "Ges04_comehere.csv"
@@ -104,17 +106,16 @@ def pad(track: JointTrack, seconds: float = PAD_SECONDS) -> JointTrack:
     )
 
 
-def stroke_of(track: JointTrack) -> tuple[str, float, float]:
+def stroke_of(track: JointTrack, fraction: float = STROKE_FRACTION) -> tuple[str, float, float]:
     """The moving hand of a real single-mime take and its stroke (see the module docstring)."""
-    rises = {}
+    reach = {}
     for hand in ("hand_left", "hand_right"):
-        height = track.joint(hand)[:, 1]
-        start = float(np.nanmedian(height[:5]))
-        rises[hand] = (float(np.nanmax(height)) - start, start, height)
-    hand = max(rises, key=lambda h: rises[h][0])
-    rise, start, height = rises[hand]
-    above = np.flatnonzero(height >= start + 0.5 * rise)
-    return hand, float(track.times[above[0]]), float(track.times[above[-1]])
+        relative = track.joint(hand) - track.joint("torso")
+        rest = np.nanmedian(relative[:3], axis=0)
+        reach[hand] = np.linalg.norm(relative - rest, axis=1)
+    hand = max(reach, key=lambda h: float(np.nanmax(reach[h])))
+    away = np.flatnonzero(reach[hand] >= fraction * np.nanmax(reach[hand]))
+    return hand, float(track.times[away[0]]), float(track.times[away[-1]])
 
 
 def real_mime(name: str, track: JointTrack, behaviour: str) -> Case:

@@ -15,8 +15,8 @@ Sources (parts and seeds fixed in :mod:`evaluation.splits`; ground truth in
 * negatives: MSRC-12, UTKinect, MSR Action3D actions other than a09, the generator's everyday
   sessions (40 seeds a part, 60 s each), the other LabanotationSuite takes (test).
 
-For every missed or wrong mime the table of reasons says which no-gesture reason the
-stream's windows gave most often between stroke start and the end of the matching window.
+For every missed or wrong mime the details say which no-gesture reason the stream's windows
+gave most often, over the windows that see at least half a window of its stroke.
 
 Run ``python -m evaluation.mimes [--quick] [--json FILE]``; ``--quick`` takes 10 generator
 seeds a part and every fourth MSRC-12 file. Seeded throughout: the same command gives the
@@ -29,6 +29,7 @@ import argparse
 import json
 import math
 import os
+import statistics
 import sys
 import time
 from collections import Counter
@@ -164,12 +165,18 @@ def offline_emissions(model: LeanModel, config: RecogniserConfig) -> Producer:
 def why_missed(
     score: RecordingScore, decisions: Sequence[Decision], window: MatchWindow
 ) -> Counter[str]:
-    """For each missed or wrong mime, the reason its windows gave most often."""
+    """For each missed or wrong mime, the reason its windows gave most often.
+
+    The windows asked are those ending from half a window after the stroke start to the end
+    of the matching window: each sees at least half a window of stroke (or all of a short one),
+    not just the preparation before it.
+    """
     reasons: Counter[str] = Counter()
     for result in score.mimes:
         if result.outcome is Outcome.HIT:
             continue
-        low, high = window.bounds(result.truth)
+        _, high = window.bounds(result.truth)
+        low = min(result.truth.start + 0.5 * _window_seconds(decisions), high)
         seen = Counter(
             d.reason or f"{CLASSIFIED} {d.candidate}" for d in decisions if low <= d.time <= high
         )
@@ -177,6 +184,12 @@ def why_missed(
         reason = seen.most_common(1)[0][0] if seen else "no window"
         reasons[f"{result.truth.behaviour} {tag}: {reason}"] += 1
     return reasons
+
+
+def _window_seconds(decisions: Sequence[Decision]) -> float:
+    if not decisions:
+        return 0.0
+    return decisions[0].window_end - decisions[0].window_start
 
 
 def evaluate(source: Source, produce: Producer, window: MatchWindow | None = None) -> Result:
@@ -245,6 +258,14 @@ def details(results: Sequence[Result]) -> str:
             parts.append(
                 "recognised "
                 + ", ".join(f"{b} {hit}/{n}" for b, (hit, n) in s.per_behaviour.items())
+            )
+        if len(s.stroke_seconds) > 1:
+            parts.append(
+                "median stroke "
+                + ", ".join(
+                    f"{outcome} {statistics.median(seconds):.2f} s"
+                    for outcome, seconds in sorted(s.stroke_seconds.items())
+                )
             )
         if r.by_group:
             parts.append(

@@ -203,6 +203,8 @@ class Summary:
     false_hover: int = 0
     exposure: float = 0.0
     recordings: int = 0
+    stroke_seconds: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    """Outcome -> the stroke durations of its mimes (are the misses the short strokes?)."""
     per_behaviour: dict[str, tuple[int, int]] = field(default_factory=dict)
     false_by_span: dict[str, dict[str, int]] = field(default_factory=dict)
     """Span label -> behaviour -> false commands, labels with most commands first."""
@@ -217,6 +219,7 @@ class Summary:
         by_span: dict[str, Counter[str]] = {}
         span_seconds: dict[str, float] = {}
         per: dict[str, list[int]] = {}
+        strokes: dict[str, list[float]] = {}
         exposure = 0.0
         recordings = 0
         for score in scores:
@@ -224,6 +227,9 @@ class Summary:
             exposure += score.exposure
             for result in score.mimes:
                 outcomes[result.outcome] += 1
+                strokes.setdefault(result.outcome.value, []).append(
+                    result.truth.end - result.truth.start
+                )
                 tally = per.setdefault(result.truth.behaviour, [0, 0])
                 tally[0] += result.outcome is Outcome.HIT
                 tally[1] += 1
@@ -247,6 +253,7 @@ class Summary:
             false_hover=false[False],
             exposure=exposure,
             recordings=recordings,
+            stroke_seconds={k: tuple(v) for k, v in strokes.items()},
             per_behaviour={b: (hit, n) for b, (hit, n) in sorted(per.items())},
             false_by_span={
                 span: dict(counts.most_common())

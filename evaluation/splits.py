@@ -8,8 +8,8 @@ A threshold is chosen on a tuning part and judged on a test part that never info
 Real data (subjects as the importers name them)
 -----------------------------------------------
 * MSR Action3D: tuning s01-s02, test s03-s05 (the five subjects of ten that we have). Test
-  keeps 9 of the 15 a09 circles (3 a subject), among them s05's small slow circles and s04's
-  wide flat ones; tuning keeps 6.
+  keeps 9 of the 15 a09 circles (3 a subject), among them s05's small circles and s04's
+  wide ones; tuning keeps 6.
 * MSRC-12: tuning p01-p15, test p16-p30 (the split ``bench.false_command_bench`` chose the
   stream's gates on).
 * UTKinect: tuning s01-s05, test s06-s10 (likewise).

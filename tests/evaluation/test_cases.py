@@ -7,24 +7,29 @@ import pytest
 
 from evaluation import cases
 from evaluation.mimes import Source, evaluate, offline_emissions, table
+from evaluation.real_mimes import _longest_run, real_mimes
 from evaluation.scoring import Emission, Outcome
 from evaluation.splits import Part
 from recogniser.behaviours import NO_GESTURE
+from recogniser.pipeline import RecogniserConfig
 from service.library import train
 from tracker.importers import load_msr_action3d
 
 
-def test_a_real_circle_takes_its_stroke_from_the_raised_right_hand(shared_data):
-    take = load_msr_action3d(shared_data / "MSRAction3D/a09_s03_e01_skeleton3D.txt")
+@pytest.mark.parametrize("take", ["s03_e01", "s04_e01"])
+def test_a_real_circle_takes_its_stroke_from_the_moving_right_hand(shared_data, take):
+    track = load_msr_action3d(shared_data / f"MSRAction3D/a09_{take}_skeleton3D.txt")
 
-    hand, start, end = cases.stroke_of(take)
+    hand, start, end = cases.stroke_of(track)
 
     assert hand == "hand_right"
-    assert take.times[0] < start < end < take.times[-1]
-    assert 0.8 < end - start < take.duration - 0.5  # raising and lowering are left out
-    height = take.joint(hand)[:, 1]
-    inside = (take.times >= start) & (take.times <= end)
-    assert height[inside].mean() > height[~inside].max() - 0.2
+    assert track.times[0] < start < end < track.times[-1]
+    assert 1.2 < end - start < track.duration - 0.6  # most of raising and lowering left out
+    # The whole loop is in it, though s04's big frontal circle passes near the resting hand.
+    height = track.joint(hand)[:, 1] - track.joint("torso")[:, 1]
+    inside = (track.times >= start) & (track.times <= end)
+    assert height[inside].max() > 0.5
+    assert height[~inside].max() < height[inside].min() + 0.15
 
 
 def test_short_takes_are_padded_by_holding_their_first_and_last_frames(shared_data):
@@ -56,8 +61,9 @@ def test_the_test_part_holds_nine_real_circles_and_the_come_here_is_a_left_hande
     [summon] = comehere.mimes
     assert (summon.behaviour, summon.hand) == ("summon", "hand_left")
     start = comehere.track.times[0] + cases.PAD_SECONDS
-    assert summon.start - start == pytest.approx(1.1, abs=0.25)
-    assert summon.end - start == pytest.approx(4.6, abs=0.25)
+    # The left hand is raised from 0.6 s to 5.0 s, beckoning from 1.1 s to 4.6 s.
+    assert summon.start - start == pytest.approx(0.8, abs=0.2)
+    assert summon.end - start == pytest.approx(4.8, abs=0.2)
 
 
 def test_utkinect_spans_come_from_the_labels_and_gaps_are_not_exposure(shared_data):
@@ -102,3 +108,23 @@ def test_the_offline_stream_is_scored_from_its_changes_of_decision():
     assert sum(result.why_missed.values()) == summary.wrong + summary.missed
     assert all(k.split(":")[0].split()[-1] in ("missed", "wrong") for k in result.why_missed)
     assert Outcome.HIT.value == "hit"
+
+
+def test_real_mimes_are_described_by_part_with_the_streams_own_measures(shared_data):
+    rows = real_mimes(shared_data, RecogniserConfig())
+
+    assert [r.part for r in rows].count("tuning") == 6
+    assert [r.part for r in rows].count("test") == 10  # 9 circles and the come-here
+    for row in rows:
+        assert 0.0 <= row.raised_in_stroke <= 1.0
+        assert row.longest_raised <= row.stroke + 0.5
+        assert row.peak_speed > 0.5  # real strokes move
+    assert sum(r.plane == "frontal" for r in rows if r.name.startswith("a09")) >= 12
+
+
+def test_longest_run_measures_seconds_between_first_and_last_frame_of_a_run():
+    times = np.arange(10) * 0.1
+    mask = np.array([1, 1, 0, 1, 1, 1, 1, 0, 1, 1], bool)
+    assert _longest_run(times, mask) == pytest.approx(0.3)
+    assert _longest_run(times, np.ones(10, bool)) == pytest.approx(0.9)
+    assert _longest_run(times, np.zeros(10, bool)) == 0.0

@@ -16,6 +16,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from evaluation.census import describe
 from evaluation.everyday import ACT_WEIGHTS, REST, WALK
 from evaluation.motion import DT
 from evaluation.people import everyday_session, mime_session
@@ -215,3 +216,10 @@ def test_the_test_seeds_span_the_documented_variety(test_sessions):
     assert min(durations) < 0.9 and max(durations) > 2.7
     assert sum(m.detail["hold_before"] == 0 for m in mimes) > 0.2 * len(mimes)
     assert len(mimes) == 200
+
+
+def test_the_census_reports_what_the_sessions_hold():
+    sessions = [mime_session(seed) for seed in range(3)]
+    text = describe(sessions)
+    assert "3 sessions" in text and "15 mimes" in text
+    assert f"left-handed {sum(s.person.side == 'left' for s in sessions)}" in text

@@ -132,6 +132,7 @@ def test_summary_totals_recall_wrong_missed_and_median_latency():
     assert summary.recall == pytest.approx(0.6)
     assert summary.median_latency == pytest.approx(0.5)
     assert summary.per_behaviour == {"summon": (1, 2), "take_off": (2, 3)}
+    assert summary.stroke_seconds == {"hit": (2.0, 2.0, 1.0), "wrong": (2.0,), "missed": (1.0,)}
 
 
 def test_intervals_say_how_loosely_a_small_sample_knows_a_number():
