@@ -1,5 +1,9 @@
-"""Offline evaluation of pantomime on people: fixed splits, a varied people generator, scoring.
+"""Offline evaluation: datasets, the thesis's tables, reports and figures, and the evaluation
+on people (fixed subject splits, a varied people generator, scoring of emitted behaviours).
 
-Sits above every product package (it may import ``service``); nothing in the product imports
-it. Every number it produces names the data, subjects and seeds behind it.
+Apart from the running service (``service/``) because none of it runs when a drone flies:
+it reads datasets, fits many models, writes JSON and PNG. The numbers themselves come from
+the pure functions of :mod:`recogniser.evaluation`; this package adds the I/O around them.
+Every number on people names the data, subjects and seeds behind it
+(``docs/evaluation-people.md``).
 """

@@ -35,8 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-from recogniser.behaviours import CIRCLE, SUMMON
 from recogniser.track import JointTrack
+from recogniser.types import CIRCLE, SUMMON
 from tracker.importers import (
     CIRCLE_ACTION,
     load_kinect2,

@@ -10,7 +10,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from recogniser.behaviours import HOVER
+from recogniser.types import HOVER
 
 from .people import Session, mime_session
 from .splits import Part, seeds

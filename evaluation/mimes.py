@@ -37,11 +37,11 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from recogniser.behaviours import NO_GESTURE
-from recogniser.lean import LeanModel
+from recogniser.model import BehaviourModel
 from recogniser.pipeline import RecogniserConfig
-from recogniser.streaming import Decision, run_stream
+from recogniser.streaming import run_stream
 from recogniser.track import JointTrack
+from recogniser.types import NO_GESTURE, Decision, Reason
 
 from . import cases
 from .scoring import Emission, MatchWindow, Outcome, RecordingScore, Summary, score_recording
@@ -147,7 +147,7 @@ def sources(data: Path, quick: bool = False) -> list[Source]:
     return rows
 
 
-def offline_emissions(model: LeanModel, config: RecogniserConfig) -> Producer:
+def offline_emissions(model: BehaviourModel, config: RecogniserConfig) -> Producer:
     """The offline stream as a producer: every change of decision to a behaviour."""
 
     def produce(track: JointTrack) -> tuple[list[Emission], list[Decision]]:
@@ -178,7 +178,9 @@ def why_missed(
         _, high = window.bounds(result.truth)
         low = min(result.truth.start + 0.5 * _window_seconds(decisions), high)
         seen = Counter(
-            d.reason or f"{CLASSIFIED} {d.candidate}" for d in decisions if low <= d.time <= high
+            d.reason.value if d.reason is not Reason.CLASSIFIED else f"{CLASSIFIED} {d.candidate}"
+            for d in decisions
+            if low <= d.time <= high
         )
         tag = "missed" if result.outcome is Outcome.MISSED else "wrong"
         reason = seen.most_common(1)[0][0] if seen else "no window"

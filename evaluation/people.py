@@ -36,8 +36,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from recogniser.behaviours import BEHAVIOURS, HOVER
 from recogniser.track import JointTrack
+from recogniser.types import BEHAVIOURS, HOVER
 
 from . import everyday, strokes
 from .body import Body, place, yaw_matrix

@@ -37,7 +37,7 @@ from enum import StrEnum
 
 from scipy import stats
 
-from recogniser.behaviours import CIRCLE, LAND, SUMMON, TAKE_OFF
+from recogniser.types import CIRCLE, LAND, SUMMON, TAKE_OFF
 
 from .truth import MimeTruth, NonMimeSpan
 

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from recogniser.behaviours import CIRCLE, HOVER, LAND, SUMMON, TAKE_OFF
+from recogniser.types import CIRCLE, HOVER, LAND, SUMMON, TAKE_OFF
 
 from .body import SIDES, Body
 from .motion import DT, horizontal_direction, progress, samples, smoothstep, tremor, unit

@@ -19,7 +19,7 @@ class MimeTruth:
     Attributes
     ----------
     behaviour : str
-        The behaviour mimed (:data:`recogniser.behaviours.BEHAVIOURS`).
+        The behaviour mimed (:data:`recogniser.types.BEHAVIOURS`).
     start, end : float
         The stroke (seconds, the track's clock): the motion that *is* the behaviour, without
         the preparation, holds and retraction around it.

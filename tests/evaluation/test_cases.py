@@ -10,8 +10,8 @@ from evaluation.mimes import Source, evaluate, offline_emissions, table
 from evaluation.real_mimes import _longest_run, real_mimes
 from evaluation.scoring import Emission, Outcome
 from evaluation.splits import Part
-from recogniser.behaviours import NO_GESTURE
 from recogniser.pipeline import RecogniserConfig
+from recogniser.types import NO_GESTURE
 from service.library import train
 from tracker.importers import load_msr_action3d
 

@@ -23,7 +23,7 @@ from evaluation.people import everyday_session, mime_session
 from evaluation.splits import Part, seeds
 from evaluation.strokes import PLANES, SUMMON_ENDS
 from evaluation.tracking import IDEAL_TRACKER, JOINT_SETS, THESIS_JOINTS
-from recogniser.behaviours import BEHAVIOURS
+from recogniser.types import BEHAVIOURS
 
 GROUND_TRUTH_SEEDS = range(0, 24)
 
