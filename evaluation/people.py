@@ -266,7 +266,11 @@ def _sway(n: int, std: float, rng: np.random.Generator) -> np.ndarray:
 
 
 def mime_session(
-    seed: int, *, n_mimes: int = 5, tracker: TrackerModel | None = None, everyday_motion=True
+    seed: int,
+    *,
+    n_mimes: int = 5,
+    tracker: TrackerModel | None = None,
+    everyday_motion: bool = True,
 ) -> Session:
     """A person miming ``n_mimes`` behaviours (each of the five in turn, in a drawn order),
     with everyday motion between and around them when ``everyday_motion``.
