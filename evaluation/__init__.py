@@ -1,6 +1,9 @@
-"""Offline evaluation: datasets, the thesis's tables, reports and figures.
+"""Offline evaluation: datasets, the thesis's tables, reports and figures, and the evaluation
+on people (fixed subject splits, a varied people generator, scoring of emitted behaviours).
 
 Apart from the running service (``service/``) because none of it runs when a drone flies:
 it reads datasets, fits many models, writes JSON and PNG. The numbers themselves come from
 the pure functions of :mod:`recogniser.evaluation`; this package adds the I/O around them.
+Every number on people names the data, subjects and seeds behind it
+(``docs/evaluation-people.md``).
 """
