@@ -4,7 +4,13 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install test lint demo bench clean
+# BlazePose (MediaPipe 0.10.21, the last wheel bundling its pose models; numpy<2) lives in an
+# environment of its own so that it never constrains the core's; the tracker runs it as a
+# worker process (tracker/camera/blazepose_worker.py).
+BLAZEPOSE_VENV  := .venv-blazepose
+BLAZEPOSE_STAMP := $(BLAZEPOSE_VENV)/.installed-stamp
+
+.PHONY: install test lint demo bench clean blazepose
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -13,6 +19,15 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 install: $(STAMP)
+
+$(BLAZEPOSE_STAMP):
+	$(PYTHON) -m venv $(BLAZEPOSE_VENV)
+	$(BLAZEPOSE_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(BLAZEPOSE_VENV)/bin/python -m pip install --quiet mediapipe==0.10.21
+	$(BLAZEPOSE_VENV)/bin/python -I tracker/camera/blazepose_worker.py --check
+	touch $(BLAZEPOSE_STAMP)
+
+blazepose: $(BLAZEPOSE_STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
@@ -29,4 +44,4 @@ bench: $(STAMP)
 	$(BIN)/python -m bench.run
 
 clean:
-	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) $(BLAZEPOSE_VENV) .pytest_cache .mypy_cache .ruff_cache

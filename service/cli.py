@@ -22,6 +22,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "reproduce": ("service.reproduce_cmd", "reproduce the thesis's chapter-2 tables"),
     "serve": ("service.main", "run the service: Zenoh in, REST and Zenoh out, drone control"),
     "publish": ("tracker.cli", "be a tracker: publish recordings or a scripted mime on Zenoh"),
+    "track": ("tracker.track_cmd", "track a person on a camera or video, publish joints on Zenoh"),
 }
 
 

@@ -3,7 +3,8 @@
 A tracker is anything that publishes joint frames (:mod:`contract.payload`); this one reads
 them from recordings (any file :func:`tracker.load.load_any` reads) or from the
 scripted miming person, so a running service can be tried, or load-tested, without a
-camera. The camera tracker will be another source feeding the same :class:`FramePacer`.
+camera. The camera tracker (:mod:`tracker.track_cmd`) paces video replays with the same
+:class:`FramePacer` and publishes through :func:`declare_joints_publisher` and :func:`drain`.
 
 Timing model: frames are sent at their recorded spacing divided by ``speed`` (wall clock),
 and stamped with the recorded spacing, continued from track to track, so that the
@@ -17,6 +18,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
+from typing import Protocol, TypeVar
 
 import numpy as np
 
@@ -75,9 +77,19 @@ def paced_frames(tracks: Iterable[JointTrack], gap_s: float = GAP_S) -> Iterator
         base += float(offsets[-1]) + gap_s if len(offsets) else 0.0
 
 
+class Stamped(Protocol):
+    """Anything with a ``stamp`` (seconds): a :class:`PacedFrame`, a camera frame."""
+
+    @property
+    def stamp(self) -> float: ...
+
+
+F = TypeVar("F", bound=Stamped)
+
+
 class FramePacer:
-    """Hand frames to ``send`` at their stamps' pace on the wall clock, ``speed`` times
-    faster (``speed = 0``: as fast as possible).
+    """Hand frames (anything :class:`Stamped`) to ``send`` at their stamps' pace on the wall
+    clock, ``speed`` times faster (``speed = 0``: as fast as possible).
 
     ``clock`` and ``sleep`` are injectable so the pacing itself can be tested on real time
     without a network.
@@ -85,7 +97,7 @@ class FramePacer:
 
     def __init__(
         self,
-        send: Callable[[PacedFrame], None],
+        send: Callable,
         speed: float = 1.0,
         clock: Callable[[], float] = time.monotonic,
         sleep: Callable[[float], None] = time.sleep,
@@ -95,7 +107,7 @@ class FramePacer:
         self.send, self.speed, self.clock, self.sleep = send, speed, clock, sleep
         self.sent = 0
 
-    def run(self, frames: Iterable[PacedFrame]) -> int:
+    def run(self, frames: Iterable[F]) -> int:
         """Send every frame; return how many were sent."""
         start = self.clock()
         for frame in frames:
@@ -131,14 +143,7 @@ def publish_tracks(
     read everything sent (:func:`drain`), so closing the session right after does not
     discard frames still queued on the link.
     """
-    import zenoh  # here, so that importing the pacing model needs no Zenoh
-
-    publisher = session.declare_publisher(
-        keys.joints(user), congestion_control=zenoh.CongestionControl.BLOCK
-    )
-    deadline = time.monotonic() + wait_for_subscriber_s
-    while not publisher.matching_status.matching and time.monotonic() < deadline:
-        time.sleep(0.05)
+    publisher = declare_joints_publisher(session, user, wait_for_subscriber_s)
     origin = time.monotonic() if clock_origin is None else clock_origin
 
     def send(frame: PacedFrame) -> None:
@@ -151,6 +156,20 @@ def publish_tracks(
         publisher.undeclare()
     drain(session, user, drain_s)
     return sent
+
+
+def declare_joints_publisher(session, user: str, wait_for_subscriber_s: float = 0.0):
+    """A publisher on ``pantomime/<user>/joints`` that blocks rather than drops when the link
+    is congested; waits (``wait_for_subscriber_s`` at most) until a subscriber is known."""
+    import zenoh  # here, so that importing the pacing model needs no Zenoh
+
+    publisher = session.declare_publisher(
+        keys.joints(user), congestion_control=zenoh.CongestionControl.BLOCK
+    )
+    deadline = time.monotonic() + wait_for_subscriber_s
+    while not publisher.matching_status.matching and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return publisher
 
 
 def drain(session, user: str, timeout_s: float = DRAIN_S) -> None:
@@ -169,7 +188,9 @@ def drain(session, user: str, timeout_s: float = DRAIN_S) -> None:
 __all__ = [
     "FramePacer",
     "PacedFrame",
+    "Stamped",
     "canonical_frames",
+    "declare_joints_publisher",
     "drain",
     "paced_frames",
     "publish_tracks",

@@ -1,0 +1,127 @@
+"""``pantomime track`` end to end: a real clip in, joint frames read by the service over real
+Zenoh on loopback, a recording on disk, an annotated video."""
+
+from __future__ import annotations
+
+import importlib.util
+import itertools
+
+import numpy as np
+import pytest
+
+from contract import keys
+from contract.payload import decode_frame
+from contract.recording import load_recordings
+from recogniser.joints import JOINTS
+from service.cli import main as pantomime
+from service.testing import loopback_endpoint, poll_until
+from tracker.camera.camera_pose import CameraPose
+from tracker.track_cmd import TrackSettings, track
+
+cv2 = pytest.importorskip("cv2")
+zenoh = pytest.importorskip("zenoh")
+
+
+@pytest.fixture(scope="module")
+def model():
+    from recogniser.behaviours import synthetic_behaviours
+    from recogniser.lean import LeanModel
+    from recogniser.pipeline import fit_library
+
+    pipeline, config = fit_library(synthetic_behaviours(30, random_state=0))
+    return LeanModel.from_pipeline(pipeline), config
+
+
+def test_tracked_frames_reach_the_service_with_user_ned_and_are_saved_and_viewed(
+    asl_clip, model, tmp_path
+) -> None:
+    from service.hub import StreamHub
+    from service.zenoh_bridge import ZenohBridge, make_config
+
+    path, frames = asl_clip("yes")
+    endpoint = loopback_endpoint()
+    camera = CameraPose(north=0.0, east=0.0, down=-1.2, yaw=0.0, pitch=0.0)
+    settings = TrackSettings(
+        video=str(path),
+        backend="flat",
+        user="dana",
+        connect=(endpoint,),
+        speed=0.0,
+        camera_pose=camera,
+        save=str(tmp_path / "session"),
+        view=str(tmp_path / "view.avi"),
+        wait=10.0,
+    )
+    hub = StreamHub(*model)
+    payloads: list[bytes] = []
+    with ZenohBridge(hub, make_config(listen=[endpoint])) as bridge:
+        assert bridge.session is not None
+        with bridge.session.declare_subscriber(
+            keys.joints("dana"), lambda s: payloads.append(s.payload.to_bytes())
+        ):
+            summary = track(settings)
+            assert poll_until(lambda: len(payloads) >= summary.published)
+    assert summary.frames == summary.published == len(frames) == hub.metrics.frames_in
+    assert hub.metrics.frames_dropped == 0 and hub.rejected_frames() == 0
+    decoded = [decode_frame(p) for p in payloads]  # the service's own decoder
+    assert [f.seq for f in decoded] == list(range(len(frames)))
+    assert all(b.time > a.time for a, b in itertools.pairwise(decoded))
+    tracked = [bool(np.isfinite(f.positions[JOINTS.index("head")]).all()) for f in decoded]
+    assert sum(tracked) == summary.tracked >= 0.9 * len(frames)
+    for frame, is_tracked in zip(decoded, tracked, strict=True):
+        if is_tracked:
+            north, east, down = frame.user_ned
+            assert 0.5 < north < 4.0 and abs(east) < 1.0 and down == 0.0  # ahead, on the ground
+        else:
+            assert frame.user_ned is None and np.isnan(frame.positions).all()  # lost: nothing
+    # --save: the same joints as a recording folder
+    (recording,) = load_recordings(tmp_path / "session")
+    assert recording.n_frames == len(frames) and recording.joint_names == JOINTS
+    assert recording.positions == pytest.approx(
+        np.array([f.positions for f in decoded]), nan_ok=True
+    )
+    assert recording.times == pytest.approx(np.arange(len(frames)) / 30.0)
+    # --view: one annotated frame per source frame
+    video = cv2.VideoCapture(str(tmp_path / "view.avi"))
+    count = 0
+    while video.read()[0]:
+        count += 1
+    assert count == summary.view_frames == len(frames)
+
+
+def test_a_replay_is_paced_by_the_source_clock(asl_clip) -> None:
+    """At speed 1 a 30 fps clip of n frames takes (n - 1) / 30 s of wall time at least."""
+    path, _frames = asl_clip("yes")
+    settings = TrackSettings(video=str(path), backend="flat", speed=1.0, max_frames=30, wait=0)
+    summary = track(settings)
+    assert summary.frames == 30
+    assert summary.seconds >= 29 / 30
+    assert summary.fps <= 31.0
+
+
+def test_the_command_line_reports_bad_input_in_one_line(tmp_path, capsys) -> None:
+    assert pantomime(["track", "--video", str(tmp_path / "none.mp4"), "--wait", "0"]) == 2
+    assert "no video file" in capsys.readouterr().err
+    assert pantomime(["track", "--wait", "0"]) == 2
+    assert "exactly one source" in capsys.readouterr().err
+    clip = tmp_path / "x.mp4"
+    clip.write_bytes(b"")
+    assert pantomime(["track", "--video", str(clip), "--camera-pose", "1,2"]) == 2
+    assert "NORTH,EAST,DOWN,YAW,PITCH" in capsys.readouterr().err
+    (tmp_path / "full").mkdir()
+    (tmp_path / "full" / "keep.txt").write_text("mine")
+    args = ["track", "--video", str(clip), "--save", str(tmp_path / "full"), "--wait", "0"]
+    assert pantomime(args) == 2
+    assert "not an empty folder" in capsys.readouterr().err
+    assert (tmp_path / "full" / "keep.txt").read_text() == "mine"
+
+
+@pytest.mark.skipif(
+    importlib.util.find_spec("tracker.thesis") is not None, reason="the thesis model is installed"
+)
+def test_train_is_handed_to_the_thesis_model_and_thesis_falls_back_to_flat(asl_clip, capsys):
+    assert pantomime(["track", "train"]) == 2
+    assert "not available" in capsys.readouterr().err
+    path, _ = asl_clip("yes")
+    summary = track(TrackSettings(video=str(path), speed=0.0, max_frames=3, wait=0))
+    assert "flat stand-in" in summary.note and summary.frames == 3

@@ -1,0 +1,195 @@
+"""The image front end: a BGR frame in, a :class:`~tracker.body.BodyMeasurement` out.
+
+Stages per frame (seed figure 1.1; each is its own module):
+
+1. **face** (:mod:`.face`): the grey frame at full resolution, searched near the last face
+   (the full frame only while no face is tracked); head = the face box centre, neck =
+   (face centre x, face top + 1.65 face heights).
+2. **skin** (:mod:`.skin`, :mod:`.foreground`): the frame downscaled to ``work_width``
+   pixels wide (320 for 640x480: skin needs no more, and it quarters the cost), MOG2
+   foreground at half that again, Lab conversion, the skin model updated from the face box and
+   back-projected, weighted by the foreground; the face and the neck below it are masked out.
+3. **hands** (:mod:`.hands`): skin blobs, their proposals, the left/right assignment.
+
+Measurements are what was measured in this frame: ``head``/``neck``/``face_height`` are
+NaN when the face was not detected (also while it coasts), the hands NaN when no proposal
+was assigned. :attr:`FrontEndResult.lost` says when nobody is tracked at all (no face for
+longer than the face tracker's ``coast_s``): the pipeline then reports
+:meth:`BodyPose.lost <tracker.body.BodyPose.lost>`. Stage times (seconds) are returned with
+each result, for the benchmark and the overlay.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from ..body import BodyMeasurement
+from .face import NECK_BELOW_FACE_TOP, FaceObservation, FaceState, FaceTracker
+from .foreground import Foreground
+from .hands import HandAssignment, HandTracker, SkinBlob, find_blobs
+from .skin import SkinModel
+
+# The masked region around the face: the box grown by this fraction sideways and upwards,
+# and down to the neck (hair and the throat are skin-coloured but are not hands).
+_FACE_MASK_MARGIN = 0.15
+
+
+@dataclass(frozen=True)
+class FrontEndResult:
+    """One frame through the front end.
+
+    Attributes
+    ----------
+    measurement : BodyMeasurement
+    face : FaceObservation
+    blobs : list of SkinBlob
+        In full-resolution pixels.
+    hands : HandAssignment or None
+    timings : dict
+        Seconds spent in ``face``, ``skin`` and ``hands``.
+    """
+
+    measurement: BodyMeasurement
+    face: FaceObservation
+    blobs: list[SkinBlob] = field(default_factory=list)
+    hands: HandAssignment | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def lost(self) -> bool:
+        """Nobody is tracked: no face, not even one coasting."""
+        return self.face.state in (FaceState.SEARCHING, FaceState.TENTATIVE)
+
+
+class FrontEnd:
+    """Face, skin and hands: the thesis tracker's image front end.
+
+    Parameters
+    ----------
+    face : FaceTracker, optional
+    skin : SkinModel, optional
+    foreground : Foreground, optional
+    hands : HandTracker, optional
+    work_width : int
+        Width (pixels) the frame is downscaled to for skin and blobs.
+    foreground_width : int
+        Width the foreground is computed at (MOG2 costs 2 ms at 320x240, 0.5 at 160x120;
+        "is this pixel moving" needs no finer answer), then scaled up to ``work_width``.
+    skin_threshold : int
+        Weighted skin likelihood (0..255) a blob pixel needs (:func:`.hands.find_blobs`).
+    """
+
+    def __init__(
+        self,
+        face: FaceTracker | None = None,
+        skin: SkinModel | None = None,
+        foreground: Foreground | None = None,
+        hands: HandTracker | None = None,
+        work_width: int = 320,
+        foreground_width: int = 160,
+        skin_threshold: int = 90,
+    ) -> None:
+        self.face = face if face is not None else FaceTracker()
+        self.skin = skin if skin is not None else SkinModel()
+        self.foreground = foreground if foreground is not None else Foreground()
+        self.hands = hands if hands is not None else HandTracker()
+        self.work_width = int(work_width)
+        self.foreground_width = int(foreground_width)
+        self.skin_threshold = int(skin_threshold)
+        self.last_likelihood: np.ndarray | None = None  # the weighted skin map, for overlays
+
+    def reset(self) -> None:
+        """Forget the person (the skin model is kept: it is most likely the same one)."""
+        self.face.reset()
+        self.hands.reset()
+        self.foreground.reset()
+
+    def process(self, image: np.ndarray, time: float) -> FrontEndResult:
+        """Measure the person in the BGR ``image`` taken at ``time`` (seconds)."""
+        clock = _time.perf_counter
+        started = clock()
+        gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+        face = self.face.update(gray, time)
+        after_face = clock()
+
+        scale = min(self.work_width / image.shape[1], 1.0)
+        small = image
+        if scale < 1.0:
+            small = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
+        mask = self._foreground(small)  # every frame: the background keeps learning
+        lost = face.state in (FaceState.SEARCHING, FaceState.TENTATIVE) or face.box is None
+        timings = {"face": after_face - started}
+        if lost:
+            self.hands.reset()
+            self.last_likelihood = None
+            timings.update(skin=clock() - after_face, hands=0.0)
+            return FrontEndResult(BodyMeasurement(time), face, timings=timings)
+
+        box = np.asarray(face.box, float)
+        lab = cv2.cvtColor(small, cv2.COLOR_BGR2Lab)
+        if face.measured:
+            self.skin.update(lab, box * scale)
+        likelihood = self.foreground.weigh(self.skin.back_project(lab), mask)
+        _mask_face(likelihood, box * scale)
+        self.last_likelihood = likelihood
+        after_skin = clock()
+
+        face_height = float(box[3])
+        blobs = find_blobs(likelihood, face_height * scale, mask, self.skin_threshold)
+        blobs = [_rescale(b, 1.0 / scale) for b in blobs]
+        proposals = np.zeros((0, 2), float)
+        moving = np.zeros(0)
+        if blobs:
+            proposals = np.concatenate([b.proposals for b in blobs])
+            moving = np.concatenate([np.full(len(b.proposals), b.moving) for b in blobs])
+        hands = self.hands.update(proposals, face.neck, face_height, time, moving)
+        timings.update(skin=after_skin - after_face, hands=clock() - after_skin)
+
+        measured = face.measured
+        nan2 = np.full(2, np.nan)
+        measurement = BodyMeasurement(
+            time,
+            head=face.centre if measured else nan2,
+            neck=face.neck if measured else nan2.copy(),
+            hand_left=hands.left,
+            hand_right=hands.right,
+            face_height=face_height if measured else float("nan"),
+        )
+        return FrontEndResult(measurement, face, blobs, hands, timings)
+
+    def _foreground(self, small: np.ndarray) -> np.ndarray:
+        factor = self.foreground_width / small.shape[1]
+        if factor >= 1.0:
+            return self.foreground.apply(small)
+        tiny = cv2.resize(small, None, fx=factor, fy=factor, interpolation=cv2.INTER_AREA)
+        mask = self.foreground.apply(tiny)
+        size = (small.shape[1], small.shape[0])
+        return cv2.resize(mask, size, interpolation=cv2.INTER_NEAREST)
+
+
+def _mask_face(likelihood: np.ndarray, box: np.ndarray) -> None:
+    """Zero the face, the hair around it and the neck below it, in place."""
+    x, y, w, h = box
+    margin = _FACE_MASK_MARGIN * w
+    x0, y0 = int(max(x - margin, 0)), int(max(y - margin, 0))
+    x1, y1 = int(x + w + margin), int(y + NECK_BELOW_FACE_TOP * h)
+    likelihood[y0 : max(y1, y0), x0 : max(x1, x0)] = 0
+
+
+def _rescale(blob: SkinBlob, factor: float) -> SkinBlob:
+    """A blob found in the downscaled image, in full-resolution pixels (pixel centres)."""
+
+    def point(p: np.ndarray) -> np.ndarray:
+        return (p + 0.5) * factor - 0.5
+
+    return SkinBlob(
+        point(blob.centroid),
+        blob.area * factor**2,
+        blob.box * factor,
+        point(blob.proposals),
+        blob.moving,
+    )

@@ -1,0 +1,352 @@
+"""``pantomime track``: a camera in front of a person -> upper-body joint frames on Zenoh.
+
+Examples (a service running with ``pantomime serve --zenoh-listen tcp/127.0.0.1:7447``)::
+
+    pantomime track --camera 0 --connect tcp/127.0.0.1:7447
+    pantomime track --video clip.mkv --backend blazepose --view out/clip.mp4 --connect ...
+    pantomime track --images frames/ --save out/session --camera-pose 0,-3,-1.4,0,-5 ...
+    pantomime track train ...       # builds the thesis pose model (tracker.thesis)
+
+One person per tracker: frames go to ``pantomime/<user>/joints`` (:mod:`contract.keys`) in
+the joint-frame payload (:mod:`contract.payload`), one per source frame. A frame with
+nobody tracked has every joint ``null`` (the service reads "tracking lost"; joints are
+never invented). With ``--camera-pose`` each tracked frame carries ``user_ned``.
+
+Timing: a camera is live (the newest frame is tracked, older ones dropped; stamps are the
+monotonic clock at grab); a video or an image folder is replayed losslessly at its frame
+rate times ``--speed`` (0: as fast as possible), stamped from this process's monotonic
+clock at start plus the frame's time in the source, as ``pantomime publish`` does.
+
+Errors in the options or the source (no such file, BlazePose's environment missing) are
+one line, exit 2. :func:`track` is the callable behind it (tests, other programs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .camera.camera_pose import CameraPose
+
+TRAIN_MODULE = "tracker.thesis.train_cmd"
+_STAGES = ("decode", "face", "skin", "hands", "pose")
+
+
+@dataclass(frozen=True)
+class TrackSettings:
+    """Everything ``pantomime track`` is told; exactly one of camera, video, images."""
+
+    camera: int | None = None
+    video: str | None = None
+    images: str | None = None
+    backend: str = "thesis"
+    user: str = "alice"
+    connect: tuple[str, ...] = ()
+    mode: str = "peer"
+    save: str | None = None
+    view: str | None = None
+    camera_pose: CameraPose | None = None
+    focal: float | None = None
+    model: str | None = None
+    speed: float = 1.0
+    images_fps: float = 30.0
+    max_frames: int | None = None
+    wait: float = 10.0
+
+
+@dataclass
+class TrackSummary:
+    """What a run did."""
+
+    frames: int = 0  # frames tracked (gap frames included)
+    tracked: int = 0  # frames with a person tracked
+    published: int = 0
+    out_of_order: int = 0  # frames not newer than the previous one (not published)
+    camera_dropped: int = 0  # live frames replaced by newer ones before being tracked
+    seconds: float = 0.0  # wall time
+    stage_s: dict[str, float] = field(default_factory=dict)  # total seconds per stage
+    recording: Path | None = None
+    view_frames: int = 0
+    note: str = ""
+
+    @property
+    def fps(self) -> float:
+        return self.frames / self.seconds if self.seconds > 0 else float("nan")
+
+
+def open_source(settings: TrackSettings):
+    """The frame source the settings name; FileNotFoundError/ValueError if unusable."""
+    from .camera.sources import CameraSource, ImageFolderSource, VideoSource, open_camera
+
+    chosen = [s is not None for s in (settings.camera, settings.video, settings.images)]
+    if sum(chosen) != 1:
+        raise ValueError("give exactly one source: --camera N, --video FILE or --images FOLDER")
+    if settings.video is not None:
+        return VideoSource(settings.video)
+    if settings.images is not None:
+        return ImageFolderSource(settings.images, settings.images_fps)
+    index = int(settings.camera)  # type: ignore[arg-type]
+    return CameraSource(lambda: open_camera(index))
+
+
+def _check_save(folder: str | None) -> None:
+    if folder is not None and Path(folder).exists():
+        path = Path(folder)
+        if not path.is_dir() or any(path.iterdir()):
+            raise ValueError(f"--save {folder}: exists and is not an empty folder")
+
+
+def track(
+    settings: TrackSettings,
+    session=None,
+    on_frame: Callable | None = None,
+    source=None,
+) -> TrackSummary:
+    """Track the settings' source and publish every frame; return what happened.
+
+    ``session``: an open Zenoh session to publish on (default: one opened from the
+    settings; None and no endpoints still opens a peer session, as ``publish`` does).
+    ``on_frame(tracked_frame)`` is called after each frame is published. ``source``
+    replaces the settings' (tests give a stand-in camera). Ctrl-C ends the run cleanly.
+    """
+    from contract import keys
+    from contract.payload import encode_frame
+
+    from .camera.backends import make_backend
+    from .camera.overlay import OverlayWriter, draw_overlay
+    from .camera.pipeline import track_frame
+    from .publish import FramePacer, declare_joints_publisher, drain
+
+    keys.check_user(settings.user)
+    if not settings.speed >= 0:
+        raise ValueError(f"--speed must be >= 0, got {settings.speed}")
+    _check_save(settings.save)
+    source = source if source is not None else open_source(settings)
+    choice = make_backend(settings.backend, settings.focal, settings.model)
+    backend, summary = choice.backend, TrackSummary(note=choice.note)
+    own_session = session is None
+    if own_session:
+        try:
+            session = _open_session(settings)
+        except BaseException:
+            source.close()
+            raise
+    writer = OverlayWriter(settings.view, source.fps) if settings.view else None
+    times: list[float] = []
+    positions: list[np.ndarray] = []
+    stage_s = dict.fromkeys(_STAGES, 0.0)
+    publisher = declare_joints_publisher(session, settings.user, settings.wait)
+    origin = 0.0 if source.live else time.monotonic()
+    last = -np.inf
+    pose_of = settings.camera_pose
+
+    def handle(frame) -> None:
+        nonlocal last
+        tracked = track_frame(frame, backend)
+        summary.frames += 1
+        for stage, seconds in tracked.timings.items():
+            stage_s[stage] = stage_s.get(stage, 0.0) + seconds
+        stamp = origin + frame.stamp
+        if not stamp > last:
+            summary.out_of_order += 1
+            return
+        last = stamp
+        pose = tracked.pose
+        user_ned = pose_of.user_ned(pose) if pose_of is not None and pose.tracked else None
+        publisher.put(encode_frame(stamp, pose.joints, summary.published, user_ned))
+        summary.published += 1
+        summary.tracked += int(pose.tracked)
+        times.append(frame.stamp)
+        positions.append(pose.joints)
+        if writer is not None and frame.image is not None:
+            writer.write(draw_overlay(frame.image, pose, tracked.front, backend.name))
+        if on_frame is not None:
+            on_frame(tracked)
+
+    frames = source.frames()
+    if settings.max_frames is not None:
+        frames = (f for f, _ in zip(frames, range(settings.max_frames), strict=False))
+    started = time.perf_counter()
+    try:
+        FramePacer(handle, 0.0 if source.live else settings.speed).run(frames)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        summary.seconds = time.perf_counter() - started
+        source.close()
+        backend.close()
+        publisher.undeclare()
+        if writer is not None:
+            writer.close()
+            summary.view_frames = writer.frames
+        summary.camera_dropped = int(getattr(source, "dropped", 0))
+        summary.stage_s = stage_s
+        drain(session, settings.user)
+        if own_session:
+            session.close()
+    if settings.save is not None and times:
+        summary.recording = _save(settings, times, positions, backend.name)
+    return summary
+
+
+def _open_session(settings: TrackSettings):
+    """A Zenoh session (retrying ``wait`` seconds, as ``publish`` does); ConnectionError."""
+    import zenoh
+
+    from service.zenoh_bridge import make_config
+
+    from .cli import _open
+
+    connect = list(settings.connect) or None
+    try:
+        return _open(lambda: zenoh.open(make_config(settings.mode, connect=connect)), settings.wait)
+    except zenoh.ZError as error:
+        raise ConnectionError(f"no Zenoh session after {settings.wait:g} s: {error}") from None
+
+
+def _save(settings: TrackSettings, times, positions, backend: str) -> Path:
+    assert settings.save is not None
+    from contract.recording import save_recordings
+    from recogniser.joints import JOINTS
+    from recogniser.track import JointTrack
+
+    source = settings.video or settings.images or f"camera {settings.camera}"
+    track = JointTrack(
+        np.asarray(times) - times[0],
+        np.asarray(positions),
+        JOINTS,
+        subject=settings.user,
+        source=str(source),
+    )
+    meta = {"tracker": f"pantomime track --backend {backend}", "source": str(source)}
+    return save_recordings(settings.save, [track], meta)
+
+
+# -- command line ------------------------------------------------------------------------------
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "action", nargs="?", choices=["train"], help="train: build the thesis pose model"
+    )
+    parser.add_argument("train_args", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument("--camera", type=int, metavar="N", help="OpenCV camera index (live)")
+    source.add_argument("--video", metavar="FILE", help="a video file (replayed losslessly)")
+    source.add_argument("--images", metavar="FOLDER", help="a folder of images, in name order")
+    parser.add_argument("--backend", default="thesis", choices=("thesis", "flat", "blazepose"))
+    parser.add_argument("--model", help="the thesis pose model file (pantomime track train)")
+    parser.add_argument("--user", default="alice", help="user id the frames are published as")
+    parser.add_argument("--connect", action="append", help="Zenoh endpoint, e.g. tcp/host:7447")
+    parser.add_argument("--mode", default="peer", choices=("peer", "client"))
+    parser.add_argument("--save", metavar="FOLDER", help="also write the joints as a recording")
+    parser.add_argument("--view", metavar="FILE", help="write an annotated video (.mp4, .avi)")
+    parser.add_argument(
+        "--camera-pose",
+        metavar="N,E,D,YAW,PITCH|FILE.toml",
+        help="the camera in the drone's home NED frame (m, degrees): frames carry user_ned",
+    )
+    parser.add_argument("--focal", type=float, help="focal length in pixels (default ~63° FOV)")
+    parser.add_argument(
+        "--speed", type=float, default=1.0, help="replay speed-up; 0 = as fast as possible"
+    )
+    parser.add_argument("--fps", type=float, default=30.0, help="frame rate of --images")
+    parser.add_argument("--frames", type=int, help="stop after this many frames")
+    parser.add_argument(
+        "--wait", type=float, default=10.0, help="seconds to reach --connect and a subscriber"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.action == "train":
+        return _train(args.train_args)
+    if args.train_args:
+        print(f"pantomime track: unexpected arguments {args.train_args}", file=sys.stderr)
+        return 2
+    from .camera.blazepose import BlazePoseUnavailable
+    from .camera.camera_pose import CameraPose
+
+    try:
+        settings = TrackSettings(
+            camera=args.camera,
+            video=args.video,
+            images=args.images,
+            backend=args.backend,
+            user=args.user,
+            connect=tuple(args.connect or ()),
+            mode=args.mode,
+            save=args.save,
+            view=args.view,
+            camera_pose=CameraPose.parse(args.camera_pose) if args.camera_pose else None,
+            focal=args.focal,
+            model=args.model,
+            speed=args.speed,
+            images_fps=args.fps,
+            max_frames=args.frames,
+            wait=args.wait,
+        )
+        summary = track(settings, on_frame=_progress(settings))
+    except (FileNotFoundError, ValueError, BlazePoseUnavailable, OSError) as error:
+        print(f"pantomime track: {error}", file=sys.stderr)
+        return 2
+    _report(settings, summary)
+    return 0
+
+
+def _progress(settings: TrackSettings) -> Callable:
+    """Prints a line when tracking is gained or lost."""
+    state = {"tracked": None}
+
+    def on_frame(tracked) -> None:
+        now = tracked.pose.tracked
+        if now != state["tracked"]:
+            what = "tracking" if now else f"tracking lost ({tracked.pose.state})"
+            print(f"t={tracked.frame.stamp:8.2f}s {settings.user}: {what}", flush=True)
+            state["tracked"] = now
+
+    return on_frame
+
+
+def _report(settings: TrackSettings, summary: TrackSummary) -> None:
+    from contract import keys
+
+    if summary.note:
+        print(f"note: {summary.note}")
+    share = summary.tracked / summary.frames if summary.frames else 0.0
+    stages = ", ".join(
+        f"{k} {1000 * v / max(summary.frames, 1):.1f}" for k, v in summary.stage_s.items() if v
+    )
+    print(
+        f"{summary.frames} frames in {summary.seconds:.1f} s ({summary.fps:.1f} fps), person "
+        f"tracked in {share:.0%}; {summary.published} published on {keys.joints(settings.user)}"
+        f"; ms/frame: {stages}"
+    )
+    if summary.camera_dropped:
+        print(f"{summary.camera_dropped} camera frames dropped (newer ones were tracked)")
+    if summary.recording is not None:
+        print(f"recording written to {summary.recording}")
+    if settings.view:
+        print(f"annotated video ({summary.view_frames} frames) written to {settings.view}")
+
+
+def _train(argv: list[str]) -> int:
+    """``pantomime track train ...``: the thesis pose model's trainer, when installed."""
+    try:
+        module = importlib.import_module(TRAIN_MODULE)
+    except ModuleNotFoundError as error:
+        print(f"pantomime track train: not available ({error})", file=sys.stderr)
+        return 2
+    parser = argparse.ArgumentParser(
+        prog="pantomime track train", description="build the thesis pose model"
+    )
+    module.configure(parser)
+    return int(module.run(parser.parse_args(argv)) or 0)
