@@ -57,7 +57,7 @@ WORKER = Path(__file__).with_name("blazepose_worker.py")
 ENV_VAR = "PANTOMIME_BLAZEPOSE_PYTHON"
 N_LANDMARKS = 33
 _HEADER = struct.Struct("<4sIII")
-_ANSWER = struct.Struct("<4sI")
+_ANSWER = struct.Struct("<4sId")
 
 # BlazePose landmark indices.
 NOSE, LEFT_EAR, RIGHT_EAR = 0, 7, 8
@@ -176,6 +176,10 @@ def find_python() -> Path:
 class BlazePoseBackend:
     """MediaPipe Pose through :mod:`~tracker.camera.blazepose_worker`, one frame at a time.
 
+    Stage times: ``pose`` is the wall-clock round trip (sending the frame, the model,
+    reading the landmarks); ``pose_worker_cpu`` the CPU seconds the worker reports spending
+    on the frame (all its threads), for measuring on a shared machine.
+
     Parameters
     ----------
     python : path, optional
@@ -261,7 +265,7 @@ class BlazePoseBackend:
             self._process.stdin.flush()
         except BrokenPipeError:
             self._fail("stopped")
-        magic, n = _ANSWER.unpack(self._read(_ANSWER.size))
+        magic, n, worker_cpu = _ANSWER.unpack(self._read(_ANSWER.size))
         if magic != b"PLMK":
             self._fail(f"answered {magic!r}")
         if n == 0:
@@ -269,7 +273,8 @@ class BlazePoseBackend:
         else:
             raw = np.frombuffer(self._read(2 * n * 4 * 4), "<f4").reshape(2, n, 4)
             pose = landmarks_to_pose(time, raw[0], raw[1], self.intrinsics, self.min_visibility)
-        return pose, None, {"pose": _time.perf_counter() - started}
+        timings = {"pose": _time.perf_counter() - started, "pose_worker_cpu": worker_cpu}
+        return pose, None, timings
 
     def reset(self) -> None:
         """Forget the tracked person (after a gap in the frames)."""

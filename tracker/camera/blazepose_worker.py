@@ -10,7 +10,8 @@ Protocol (little-endian, one request then one answer, in order):
 
 * the worker starts by writing ``b"PRDY"`` once MediaPipe has loaded;
 * request ``b"PFRM" + uint32 height, width, channels`` then ``height*width*3`` bytes of a
-  BGR image; answer ``b"PLMK" + uint32 n`` then, when ``n == 33``, 33 x 4 float32 image
+  BGR image; answer ``b"PLMK" + uint32 n + float64 s`` (``s``: CPU seconds this process,
+  all its threads, spent on the frame) then, when ``n == 33``, 33 x 4 float32 image
   landmarks (x, y normalised to the image, z, visibility) and 33 x 4 float32 world
   landmarks (x, y, z metres, hip-centred, y down, z away from the camera; visibility);
   ``n == 0``: nobody found;
@@ -24,9 +25,10 @@ from __future__ import annotations
 
 import struct
 import sys
+import time
 
 HEADER = struct.Struct("<4sIII")
-ANSWER = struct.Struct("<4sI")
+ANSWER = struct.Struct("<4sId")
 N_LANDMARKS = 33
 
 
@@ -76,14 +78,15 @@ def serve(source, sink) -> None:
         data = _read_exactly(source, height * width * channels)
         if len(data) < height * width * channels:
             return
+        started = time.process_time()
         bgr = np.frombuffer(data, np.uint8).reshape(height, width, channels)
         result = pose.process(np.ascontiguousarray(bgr[:, :, ::-1]))
         if result.pose_landmarks is None or result.pose_world_landmarks is None:
-            sink.write(ANSWER.pack(b"PLMK", 0))
+            sink.write(ANSWER.pack(b"PLMK", 0, time.process_time() - started))
         else:
             image = [(p.x, p.y, p.z, p.visibility) for p in result.pose_landmarks.landmark]
             world = [(p.x, p.y, p.z, p.visibility) for p in result.pose_world_landmarks.landmark]
-            sink.write(ANSWER.pack(b"PLMK", N_LANDMARKS))
+            sink.write(ANSWER.pack(b"PLMK", N_LANDMARKS, time.process_time() - started))
             sink.write(np.asarray(image, "<f4").tobytes() + np.asarray(world, "<f4").tobytes())
         sink.flush()
 

@@ -22,6 +22,7 @@ each result, for the benchmark and the overlay.
 from __future__ import annotations
 
 import time as _time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import cv2
@@ -81,6 +82,9 @@ class FrontEnd:
         "is this pixel moving" needs no finer answer), then scaled up to ``work_width``.
     skin_threshold : int
         Weighted skin likelihood (0..255) a blob pixel needs (:func:`.hands.find_blobs`).
+    clock : callable
+        The clock stage times are read from: wall time by default (latency), or e.g.
+        ``time.thread_time`` for CPU time on a shared machine (the benchmark).
     """
 
     def __init__(
@@ -92,7 +96,9 @@ class FrontEnd:
         work_width: int = 320,
         foreground_width: int = 160,
         skin_threshold: int = 90,
+        clock: Callable[[], float] = _time.perf_counter,
     ) -> None:
+        self.clock = clock
         self.face = face if face is not None else FaceTracker()
         self.skin = skin if skin is not None else SkinModel()
         self.foreground = foreground if foreground is not None else Foreground()
@@ -110,7 +116,7 @@ class FrontEnd:
 
     def process(self, image: np.ndarray, time: float) -> FrontEndResult:
         """Measure the person in the BGR ``image`` taken at ``time`` (seconds)."""
-        clock = _time.perf_counter
+        clock = self.clock
         started = clock()
         gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
         face = self.face.update(gray, time)

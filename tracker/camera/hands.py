@@ -4,7 +4,8 @@ Model (method.md section 4; the thesis gives the idea, the details are ours):
 
 * **Blobs**: the weighted skin likelihood (face and neck masked out) is smoothed,
   thresholded, closed (gaps under ``join`` face heights) and split into connected
-  components; components smaller than ``min_area`` face areas are noise.
+  components; components smaller than ``min_area`` face areas are noise, larger than
+  ``max_area`` background.
 * **Proposals**: a compact blob proposes its centroid. An elongated blob (a bare forearm,
   or two hands together) proposes its two *ends* instead: the centroid plus or minus 1.2
   standard deviations along its major axis (for a uniform bar, 1.73 reaches the tip; 1.2 is
@@ -13,8 +14,9 @@ Model (method.md section 4; the thesis gives the idea, the details are ours):
 * **Assignment**: each hand has a constant-velocity Kalman filter in pixels. A tracked hand
   may take a proposal within ``gate`` face heights of its prediction, at a cost of the
   squared normalised distance; an untracked hand may take a proposal on its own side of the
-  body (the subject's right hand is on the image's left) from a blob that moves (at least
-  ``min_moving`` of it on the foreground: a skin-coloured screen or wall never does),
+  body (the subject's right hand is on the image's left), below the top of the face, from a
+  blob that moves (at least ``min_moving`` of it on the foreground: a skin-coloured screen
+  or wall never does),
   preferring ends far from the shoulder (a hanging or raised arm's hand is its far end).
   Every combination of (left, right) among the proposals (or none) is scored and the
   cheapest wins; the two hands never share a proposal, and crossing them over costs extra.
@@ -32,6 +34,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from .face import NECK_BELOW_FACE_TOP
 from .kalman import ConstantVelocityKalman
 
 SHOULDER_OFFSET = (1.0, 0.6)  # face heights from the neck to a shoulder (sideways, down)
@@ -64,6 +67,7 @@ def find_blobs(
     foreground: np.ndarray | None = None,
     threshold: int = 90,
     min_area: float = 0.04,
+    max_area: float = 4.0,
     elongation: float = 0.35,
     join: float = 0.1,
 ) -> list[SkinBlob]:
@@ -79,8 +83,10 @@ def find_blobs(
         The foreground mask, to measure how much of each blob moves (:attr:`SkinBlob.moving`).
     threshold : int
         Likelihood (0..255) a smoothed pixel needs to be skin.
-    min_area : float
-        Smallest blob, in face areas (``face_height ** 2``).
+    min_area, max_area : float
+        Smallest and largest blob, in face areas (``face_height ** 2``): smaller is noise,
+        larger is a wall or a lamp (a hand is about half a face area, a bare forearm with
+        its hand about two).
     elongation : float
         A blob whose major-axis standard deviation exceeds this many face heights proposes
         its two ends rather than its centroid.
@@ -95,7 +101,7 @@ def find_blobs(
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
         binary = cv2.morphologyEx(binary, cv2.MORPH_CLOSE, kernel)
     count, labels, stats, centroids = cv2.connectedComponentsWithStats(binary, connectivity=8)
-    smallest = min_area * face_height**2
+    smallest, largest = min_area * face_height**2, max_area * face_height**2
     moving = np.ones(count)
     if foreground is not None and count > 1:
         on = np.bincount(labels[foreground > 0], minlength=count)
@@ -105,6 +111,8 @@ def find_blobs(
         area = float(stats[i, cv2.CC_STAT_AREA])
         if area < smallest:
             break
+        if area > largest:
+            continue
         x, y, w, h = (int(v) for v in stats[i, :4])
         centroid = centroids[i].astype(float)
         proposals = centroid[None]
@@ -250,6 +258,10 @@ class HandTracker:
         side = 1.0 if hand == "left" else -1.0
         on_side = side * (proposals[:, 0] - neck[0]) >= -0.5 * face_height
         on_side &= moving >= self.min_moving
+        # ... and below the top of the face: a hand is picked up where hands start (at rest,
+        # in front of the body); skin-coloured walls and lamps above a person's head are
+        # common, hands that rise above it are followed by their tracks.
+        on_side &= proposals[:, 1] >= neck[1] - NECK_BELOW_FACE_TOP * face_height
         shoulder = neck + face_height * np.array([side * SHOULDER_OFFSET[0], SHOULDER_OFFSET[1]])
         far = np.linalg.norm(proposals - shoulder, axis=1) / (self.reach * face_height)
         return np.where(on_side, 1.0 - 0.5 * np.minimum(far, 1.0), np.inf)

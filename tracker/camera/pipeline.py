@@ -16,7 +16,6 @@ across a gap. Times per stage (seconds): ``decode`` (the source), then the backe
 
 from __future__ import annotations
 
-import time as _time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -103,13 +102,14 @@ class FrontEndBackend:
             self.estimator = self.make_estimator(self.intrinsics)
         assert self.estimator is not None
         front = self.front_end.process(image, time)
-        started = _time.perf_counter()
+        clock = self.front_end.clock
+        started = clock()
         if front.lost:
             self.estimator.reset()
             pose = BodyPose.lost(time, "no face")
         else:
             pose = self.estimator.step(front.measurement)
-        timings = dict(front.timings, pose=_time.perf_counter() - started)
+        timings = dict(front.timings, pose=clock() - started)
         return pose, front, timings
 
     def reset(self) -> None:

@@ -67,11 +67,15 @@ class FrameSource(Protocol):
 
 
 class VideoSource:
-    """Every frame of a video file, stamped ``index / fps`` (lossless replay)."""
+    """Every frame of a video file, stamped ``index / fps`` (lossless replay).
+
+    ``clock`` times the decoding (wall time by default; ``time.thread_time`` for CPU time).
+    """
 
     live = False
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, clock: Callable[[], float] = time.perf_counter) -> None:
+        self.clock = clock
         self.path = Path(path)
         if not self.path.is_file():
             raise FileNotFoundError(f"no video file {self.path}")
@@ -85,11 +89,11 @@ class VideoSource:
     def frames(self) -> Iterator[Frame]:
         index = 0
         while True:
-            started = time.perf_counter()
+            started = self.clock()
             ok, image = self._capture.read()
             if not ok:
                 return
-            yield Frame(index / self.fps, image, index, time.perf_counter() - started)
+            yield Frame(index / self.fps, image, index, self.clock() - started)
             index += 1
 
     def close(self) -> None:
