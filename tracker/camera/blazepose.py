@@ -157,14 +157,13 @@ def landmarks_to_pose(
 
 def find_python() -> Path:
     """The interpreter of BlazePose's environment: ``$PANTOMIME_BLAZEPOSE_PYTHON``, else
-    ``.venv-blazepose`` next to the package; BlazePoseUnavailable when neither exists."""
+    ``.venv-blazepose`` next to the package (once ``make blazepose`` has finished it);
+    BlazePoseUnavailable otherwise."""
     explicit = os.environ.get(ENV_VAR)
-    candidate = (
-        Path(explicit)
-        if explicit
-        else Path(__file__).resolve().parents[2] / ".venv-blazepose" / "bin" / "python"
-    )
-    if not candidate.is_file():
+    venv = Path(__file__).resolve().parents[2] / ".venv-blazepose"
+    candidate = Path(explicit) if explicit else venv / "bin" / "python"
+    finished = explicit or (venv / ".installed-stamp").is_file()
+    if not candidate.is_file() or not finished:
         raise BlazePoseUnavailable(
             f"BlazePose needs its own environment and {candidate} does not exist: run "
             f"`make blazepose` in the repository (a venv with mediapipe==0.10.21), or set "
