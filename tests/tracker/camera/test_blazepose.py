@@ -57,3 +57,26 @@ def test_blazepose_places_a_webcam_signer_about_a_metre_away_and_loses_a_blank(
     backend.reset()
     blank = backend.process(np.zeros((480, 640, 3), np.uint8), 1.0)[0]
     assert not blank.tracked and np.isnan(blank.joints).all()
+
+
+def test_blazepose_frames_reach_the_service_over_zenoh(asl_clip) -> None:
+    from recogniser.behaviours import synthetic_behaviours
+    from recogniser.lean import LeanModel
+    from recogniser.pipeline import fit_library
+    from service.hub import StreamHub
+    from service.testing import loopback_endpoint, poll_until
+    from service.zenoh_bridge import ZenohBridge, make_config
+    from tracker.track_cmd import TrackSettings, track
+
+    pipeline, config = fit_library(synthetic_behaviours(20, random_state=0))
+    hub = StreamHub(LeanModel.from_pipeline(pipeline), config)
+    path, _ = asl_clip("hungry")
+    endpoint = loopback_endpoint()
+    settings = TrackSettings(
+        video=str(path), backend="blazepose", connect=(endpoint,), speed=0.0, max_frames=12
+    )
+    with ZenohBridge(hub, make_config(listen=[endpoint])):
+        summary = track(settings)
+        assert poll_until(lambda: hub.metrics.frames_in >= 12)
+    assert summary.published == summary.tracked == hub.metrics.frames_in == 12
+    assert hub.metrics.frames_dropped == 0 and hub.rejected_frames() == 0
