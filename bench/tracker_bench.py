@@ -129,12 +129,14 @@ def _stream(runs) -> object:
 def _false_commands(track, model, config) -> tuple[int, float, str, str]:
     """Commands emitted, minutes, the windows' outcomes (share classified, top reasons not
     to), and which behaviours were emitted."""
-    from recogniser.behaviours import NO_GESTURE
     from recogniser.streaming import run_stream
+    from recogniser.types import NO_GESTURE, Reason
 
     decisions, _ = run_stream(track, model, config)
     emitted = [d.behaviour for d in decisions if d.changed and d.behaviour != NO_GESTURE]
-    reasons = Counter(d.reason or "classified" for d in decisions)
+    reasons = Counter(
+        "classified" if d.reason is Reason.CLASSIFIED else str(d.reason) for d in decisions
+    )
     total = max(sum(reasons.values()), 1)
     outcome = ", ".join(f"{r} {n / total:.0%}" for r, n in reasons.most_common(3))
     minutes = (track.times[-1] - track.times[0]) / 60.0

@@ -21,9 +21,10 @@ from dataclasses import dataclass, field
 from contract.keys import check_user
 from contract.payload import PayloadError, decode_frame
 from recogniser.joints import JOINTS
-from recogniser.lean import LeanModel
+from recogniser.model import BehaviourModel
 from recogniser.pipeline import RecogniserConfig
-from recogniser.streaming import Decision, DecisionMaker
+from recogniser.streaming import DecisionMaker
+from recogniser.types import Decision
 
 USER_POSITION_MAX_AGE_S = 1.0  # tracker seconds a reported user position stays current
 
@@ -40,8 +41,12 @@ class UserState:
 
 @dataclass
 class HubMetrics:
+    """Counters of everything that came in; drops by kind: ``"key"`` (not a user's joint
+    key), ``"payload"`` (malformed), ``"capacity"`` (more users than allowed)."""
+
     frames_in: int = 0
-    frames_dropped: int = 0  # malformed payloads
+    frames_dropped: int = 0
+    dropped_by_kind: dict[str, int] = field(default_factory=dict)
     decisions: int = 0
     last_error: str = ""
 
@@ -49,7 +54,7 @@ class HubMetrics:
 class StreamHub:
     """Route joint frames to per-user decision makers and keep their current decisions."""
 
-    def __init__(self, model: LeanModel, config: RecogniserConfig, max_users: int = 64):
+    def __init__(self, model: BehaviourModel, config: RecogniserConfig, max_users: int = 64):
         self.model = model
         self.config = config
         self.max_users = max_users
@@ -63,16 +68,18 @@ class StreamHub:
             self.metrics.frames_in += 1
             try:
                 check_user(user)
+            except ValueError as error:
+                self._drop("key", str(error))
+                return None
+            try:
                 frame = decode_frame(payload)
-            except (PayloadError, ValueError) as error:
-                self.metrics.frames_dropped += 1
-                self.metrics.last_error = f"{user}: {error}"
+            except PayloadError as error:
+                self._drop("payload", f"{user}: {error}")
                 return None
             state = self._users.get(user)
             if state is None:
                 if len(self._users) >= self.max_users:
-                    self.metrics.frames_dropped += 1
-                    self.metrics.last_error = f"{user}: more than {self.max_users} users"
+                    self._drop("capacity", f"{user}: more than {self.max_users} users")
                     return None
                 state = UserState(DecisionMaker(self.model, self.config, JOINTS))
                 self._users[user] = state
@@ -85,6 +92,17 @@ class StreamHub:
                 state.history.append(decision)
                 self.metrics.decisions += 1
             return decision
+
+    def reject_key(self, key: str) -> None:
+        """Count a sample on a key that names no user (``pantomime/<bad>/joints``)."""
+        with self._lock:
+            self.metrics.frames_in += 1
+            self._drop("key", f"{key!r} is not pantomime/<user>/joints")
+
+    def _drop(self, kind: str, why: str) -> None:
+        self.metrics.frames_dropped += 1
+        self.metrics.dropped_by_kind[kind] = self.metrics.dropped_by_kind.get(kind, 0) + 1
+        self.metrics.last_error = why
 
     def users(self) -> list[str]:
         with self._lock:

@@ -16,35 +16,26 @@ import zenoh
 
 from contract import keys
 from contract.payload import decision_to_dict
+from recogniser.types import Decision
 
 from .hub import StreamHub
 
-
-def make_config(
-    mode: str = "peer", listen: list[str] | None = None, connect: list[str] | None = None
-) -> zenoh.Config:
-    """A Zenoh config with explicit endpoints and multicast scouting off."""
-    config = zenoh.Config()
-    config.insert_json5("mode", json.dumps(mode))
-    config.insert_json5("scouting/multicast/enabled", "false")
-    if listen:
-        config.insert_json5("listen/endpoints", json.dumps(listen))
-    if connect:
-        config.insert_json5("connect/endpoints", json.dumps(connect))
-    return config
+DecisionCallback = Callable[[str, Decision, tuple[float, float, float] | None], None]
+"""Called on Zenoh's thread with the user, their decision and their tracked position."""
 
 
 class ZenohBridge:
     """Declares the subscriber, publisher side and queryable for a :class:`StreamHub`.
 
-    ``on_stop`` is called for any put on :data:`contract.keys.STOP`.
+    ``on_decision`` is called for every decision (after it is published), ``on_stop`` for
+    any put on :data:`contract.keys.STOP`.
     """
 
     def __init__(
         self,
         hub: StreamHub,
         config: zenoh.Config,
-        on_decision: Callable[[str, dict], None] | None = None,
+        on_decision: DecisionCallback | None = None,
         on_stop: Callable[[str], None] | None = None,
     ):
         self.hub = hub
@@ -70,15 +61,17 @@ class ZenohBridge:
     def _on_joints(self, sample: zenoh.Sample) -> None:
         user = keys.user_of(str(sample.key_expr))
         if user is None:
-            self.hub.metrics.frames_dropped += 1
+            self.hub.reject_key(str(sample.key_expr))
             return
         decision = self.hub.ingest(user, sample.payload.to_bytes())
         if decision is None or self.session is None:
             return
-        message = decision_to_dict(user, decision, self.hub.user_position(user))
-        self.session.put(keys.behaviour(user), json.dumps(message))
+        user_ned = self.hub.user_position(user)
+        self.session.put(
+            keys.behaviour(user), json.dumps(decision_to_dict(user, decision, user_ned))
+        )
         if self.on_decision is not None:
-            self.on_decision(user, message)
+            self.on_decision(user, decision, user_ned)
 
     def _on_stop(self, sample: zenoh.Sample) -> None:
         if self.on_stop is not None:

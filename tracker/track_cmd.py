@@ -202,7 +202,7 @@ def _open_session(settings: TrackSettings):
     """A Zenoh session (retrying ``wait`` seconds, as ``publish`` does); ConnectionError."""
     import zenoh
 
-    from service.zenoh_bridge import make_config
+    from contract.session import make_config
 
     from .cli import _open
 

@@ -60,16 +60,17 @@ def test_blazepose_places_a_webcam_signer_about_a_metre_away_and_loses_a_blank(
 
 
 def test_blazepose_frames_reach_the_service_over_zenoh(asl_clip) -> None:
-    from recogniser.behaviours import synthetic_behaviours
-    from recogniser.lean import LeanModel
+    from contract.session import make_config
+    from recogniser.model import BehaviourModel
     from recogniser.pipeline import fit_library
+    from recogniser.synthetic_flights import synthetic_behaviours
     from service.hub import StreamHub
     from service.testing import loopback_endpoint, poll_until
-    from service.zenoh_bridge import ZenohBridge, make_config
+    from service.zenoh_bridge import ZenohBridge
     from tracker.track_cmd import TrackSettings, track
 
     pipeline, config = fit_library(synthetic_behaviours(20, random_state=0))
-    hub = StreamHub(LeanModel.from_pipeline(pipeline), config)
+    hub = StreamHub(BehaviourModel.from_pipeline(pipeline), config)
     path, _ = asl_clip("hungry")
     endpoint = loopback_endpoint()
     settings = TrackSettings(

@@ -9,11 +9,11 @@ import itertools
 import numpy as np
 import pytest
 
+from cli.main import main as pantomime
 from contract import keys
 from contract.payload import decode_frame
 from contract.recording import load_recordings
 from recogniser.joints import JOINTS
-from service.cli import main as pantomime
 from service.testing import loopback_endpoint, poll_until
 from tracker.camera.camera_pose import CameraPose
 from tracker.track_cmd import TrackSettings, track
@@ -24,19 +24,20 @@ zenoh = pytest.importorskip("zenoh")
 
 @pytest.fixture(scope="module")
 def model():
-    from recogniser.behaviours import synthetic_behaviours
-    from recogniser.lean import LeanModel
+    from recogniser.model import BehaviourModel
     from recogniser.pipeline import fit_library
+    from recogniser.synthetic_flights import synthetic_behaviours
 
     pipeline, config = fit_library(synthetic_behaviours(30, random_state=0))
-    return LeanModel.from_pipeline(pipeline), config
+    return BehaviourModel.from_pipeline(pipeline), config
 
 
 def test_tracked_frames_reach_the_service_with_user_ned_and_are_saved_and_viewed(
     asl_clip, model, tmp_path
 ) -> None:
+    from contract.session import make_config
     from service.hub import StreamHub
-    from service.zenoh_bridge import ZenohBridge, make_config
+    from service.zenoh_bridge import ZenohBridge
 
     path, frames = asl_clip("yes")
     endpoint = loopback_endpoint()
