@@ -51,7 +51,9 @@ class BiasCompensatedKNN(ClassifierMixin, BaseEstimator):
         Class priors ``P(c)`` for the update.
     smoothing : float, default=1.0
         Dirichlet pseudo-count spread over the classes in each row of ``P(j | c)``, so that
-        no vote is ever impossible under any class.
+        no vote is ever impossible under any class. It must be positive: with 0, a vote for
+        a class that no leave-one-out neighbour of c ever gave has ``log P(j | c) = -inf``
+        under every c, and the posterior is NaN.
     effective_votes : float, default=3.0
         How many independent observations the k votes are worth (``n_eff`` above).
 
@@ -80,7 +82,7 @@ class BiasCompensatedKNN(ClassifierMixin, BaseEstimator):
         "n_neighbors": [Interval(Integral, 1, None, closed="left")],
         "compensate": ["boolean"],
         "priors": [StrOptions({"uniform", "empirical"}), "array-like"],
-        "smoothing": [Interval(Real, 0, None, closed="left")],
+        "smoothing": [Interval(Real, 0, None, closed="neither")],
         "effective_votes": [Interval(Real, 0, None, closed="neither")],
     }
 

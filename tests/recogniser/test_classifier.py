@@ -98,3 +98,15 @@ def test_bias_compensation_on_an_example_worked_by_hand():
     # because b samples often have a neighbours too.
     plain = BiasCompensatedKNN(n_neighbors=1, compensate=False).fit(X, ["a", "a", "b", "b"])
     np.testing.assert_allclose(plain.predict_proba([[0.2], [4.0]]), [[1, 0], [0, 1]])
+
+
+def test_no_smoothing_is_refused_because_it_gives_nan_posteriors():
+    # Two classes far apart, k = 2: leave-one-out votes never cross, so P(j | c) = 0 off the
+    # diagonal; without smoothing a query with one vote for each is -inf under both: NaN.
+    X = np.array([[0.0], [0.1], [0.2], [5.0], [5.1], [5.2]])
+    y = np.array(["hover"] * 3 + ["land"] * 3)
+    with pytest.raises(ValueError, match="smoothing"):
+        BiasCompensatedKNN(n_neighbors=2, smoothing=0.0).fit(X, y)
+    posterior = BiasCompensatedKNN(n_neighbors=2, smoothing=1e-6).fit(X, y).predict_proba([[2.6]])
+    assert np.isfinite(posterior).all()
+    np.testing.assert_allclose(posterior.sum(axis=1), 1.0)
