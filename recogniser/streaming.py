@@ -2,23 +2,21 @@
 
 Model (seed 3.5 and our additions, see ``docs/method-choices.md``):
 
-1. Frames go into a ring buffer (O(1) per frame, no allocation).
-2. Every ``hop`` seconds the last ``window`` seconds are classified: isolate the gesturing
-   hand (:mod:`recogniser.isolation`), normalise it (:mod:`recogniser.normalise`), project
-   and vote (:class:`recogniser.model.BehaviourModel`). The window's observation is a probability
-   vector over the behaviours **plus** ``no_gesture``; it is all ``no_gesture`` when the arms
-   are at rest, tracking is lost, the hand is outside the gesture space (not in front of
-   the body, or both hands raised: mimes are one-handed), the hand moves faster than
-   ``max_speed`` (mimes are slow), or the path is unlike its leading behaviour (its nearest
-   library flight of that behaviour is more than ``novelty_factor`` typical distances away,
-   per behaviour: ``novelty_factors``).
-3. The last ``votes`` observations are combined with Hanning weights (seed figure 3.5): the
-   middle of the recent past counts most, the oldest and newest least, so a single odd
-   window neither starts nor ends a behaviour.
-4. Hysteresis and dwell: a behaviour becomes current when its weighted probability is at
-   least ``enter_threshold`` and it has led for ``dwell`` seconds (per behaviour:
-   ``behaviour_dwell``; hover needs a longer hold); it stays current until its
-   probability falls below ``exit_threshold``, then the state is ``no_gesture``.
+1. Frames go into a ring buffer (O(1) per frame, no allocation) that holds the longest
+   window.
+2. Every ``hop`` seconds the windows that end now are classified and the most mime-like
+   one kept, or none (:mod:`recogniser.observe`: body frame from whatever joints the data
+   has, the active hand, two hypotheses through the thesis's classifier, the learnt
+   rejection). The hop's observation is a probability vector over the behaviours **plus**
+   ``no_gesture``.
+3. The observations are combined with Hanning weights, with hysteresis and a dwell per
+   behaviour (:class:`recogniser.voting.HanningVote`). This is the one confidence and dwell
+   mechanism between a person and the drone: the service acts on the behaviours decided
+   here and adds no threshold or hold of its own.
+4. **Nothing is carried across a tracking gap**: a frame arriving more than ``max_gap``
+   seconds after the previous one empties the buffer and resets the vote (its history and
+   its dwell clock), so the stream decides again from frames after the gap only. A decision
+   that was current before the gap ends there (the first decision after it says so).
 
 The stream state lives here, outside the estimators (style rule 2).
 """
@@ -29,16 +27,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .isolation import REFERENCE_JOINTS, find_gesturing_part
+from .config import RecogniserConfig
 from .model import BehaviourModel
-from .normalise import body_yaw, normalise_path, rotate_about_vertical
-from .pipeline import RecogniserConfig
-from .resample import GapError, resample
+from .observe import Observation, WindowObserver, stream_joints
+from .rejection import MimeRejection, default_rejection
 from .types import NO_GESTURE, Decision, Reason, StreamStats
 from .voting import HanningVote
 
-# Joints the stream keeps; others in incoming frames are ignored.
-_SHOULDERS = ("shoulder_left", "shoulder_right")
+_DEFAULT = object()
 
 
 class DecisionMaker:
@@ -53,6 +49,9 @@ class DecisionMaker:
         The joints of every frame passed to :meth:`push`, in order.
     max_rate : float
         Highest frame rate expected (Hz); sizes the ring buffer.
+    rejection : MimeRejection or None, optional
+        The learnt rejection of non-mimes; default the fitted one shipped with pantomime
+        (:func:`recogniser.rejection.default_rejection`); None keeps every classified window.
     """
 
     def __init__(
@@ -61,13 +60,16 @@ class DecisionMaker:
         config: RecogniserConfig,
         joint_names: Sequence[str],
         max_rate: float = 120.0,
+        rejection: MimeRejection | None | object = _DEFAULT,
     ):
         self.model = model
         self.config = config
         self.labels: tuple[str, ...] = (*model.classes, NO_GESTURE)
-        wanted = (*config.candidates, *REFERENCE_JOINTS, *_SHOULDERS)
-        self.joint_names = tuple(n for n in dict.fromkeys(wanted) if n in joint_names)
+        self.joint_names = tuple(n for n in stream_joints(config) if n in joint_names)
         self._take = np.array([list(joint_names).index(n) for n in self.joint_names], dtype=int)
+        if rejection is _DEFAULT:
+            rejection = default_rejection()
+        self.observer = WindowObserver(model, config, rejection, self.joint_names)  # type: ignore[arg-type]
         self._capacity = int(np.ceil(config.window * max_rate)) + 2
         # Doubled buffers: each frame is written twice, so the newest frames are always one
         # contiguous slice (no copy, no np.roll per window).
@@ -77,6 +79,7 @@ class DecisionMaker:
         self._count = 0
         self._last_time = -np.inf
         self._next_window = -np.inf
+        self._ended_by_gap = False  # a behaviour was current when a gap reset the vote
         self.vote = HanningVote(
             self.labels,
             NO_GESTURE,
@@ -88,19 +91,7 @@ class DecisionMaker:
         )
         self._no_gesture = np.zeros(len(self.labels))
         self._no_gesture[-1] = 1.0
-        self._shoulders = (
-            (self.joint_names.index(_SHOULDERS[0]), self.joint_names.index(_SHOULDERS[1]))
-            if all(s in self.joint_names for s in _SHOULDERS)
-            else None
-        )
-        self._sample_dt = config.window / (config.length - 1)
-        self._speed_lag = min(
-            max(1, round(config.speed_baseline / self._sample_dt)), config.length - 1
-        )
-        factors = dict(config.novelty_factors)
-        self._novelty_limit = model.typical_distance * np.array(
-            [factors.get(c, config.novelty_factor) for c in model.classes], dtype=float
-        )
+        self.last_observation: Observation | None = None
         self.stats = StreamStats()
 
     @property
@@ -120,6 +111,8 @@ class DecisionMaker:
         if not time > self._last_time:  # also catches NaN times
             self.stats.rejected_frames += 1
             return None
+        if time - self._last_time > self.config.max_gap and self._count:
+            self._forget()
         frame = np.asarray(positions, dtype=float)[self._take]
         frame[~np.isfinite(frame).all(axis=1)] = np.nan
         slot = self._head
@@ -134,68 +127,42 @@ class DecisionMaker:
         self._next_window = time + self.config.hop - 1e-9
         return self._decide(time)
 
+    def _forget(self) -> None:
+        """A tracking gap: drop every frame and vote before it."""
+        self._ended_by_gap = self.vote.current != NO_GESTURE
+        self._count = 0
+        self._next_window = -np.inf
+        self.vote.reset()
+        self.observer.reset()
+        self.stats.gaps += 1
+
     def _recent(self) -> tuple[np.ndarray, np.ndarray]:
         end = self._head + self._capacity
         return self._times[end - self._count : end], self._positions[end - self._count : end]
 
-    def _observe(self, now: float) -> tuple[np.ndarray, str | None, Reason]:
-        """The window's probability vector over ``labels``, its joint, and a no-gesture reason."""
-        config = self.config
+    def observe(self, now: float) -> Observation:
+        """The hop's observation at ``now`` over the buffered frames (no vote)."""
         times, positions = self._recent()
-        first = np.searchsorted(times, now - config.window)
-        times, positions = times[first:], positions[first:]
-        if now - times[0] < config.min_coverage * config.window:
-            return self._no_gesture, None, Reason.WARMING_UP
-        yaw = 0.0
-        if self._shoulders is not None:
-            yaw = body_yaw(positions[:, self._shoulders[0]], positions[:, self._shoulders[1]])
-        part, reason = find_gesturing_part(
-            positions,
-            self.joint_names,
-            config.candidates,
-            config.raise_height,
-            config.min_raised_fraction,
-            min_forward=config.min_forward,
-            yaw=yaw,
-            one_hand=config.one_hand,
-            other_raised_fraction=config.other_raised_fraction,
-            max_lateral=config.max_lateral,
-        )
-        if part is None:
-            tracked = ~np.isnan(positions[..., 0]).any(axis=1)
-            if tracked.mean() < config.min_coverage:
-                reason = Reason.TRACKING_LOST
-            return self._no_gesture, None, reason
-        try:
-            resampled = resample(
-                times,
-                rotate_about_vertical(part.path, yaw),
-                config.length,
-                now - config.window,
-                now,
-                max_gap=config.max_gap,
-            )
-        except GapError:
-            return self._no_gesture, part.joint, Reason.TRACKING_LOST
-        if self._speed_lag and config.max_speed < np.inf:
-            step = resampled[self._speed_lag :] - resampled[: -self._speed_lag]
-            speed = np.sqrt((step**2).sum(axis=1)).max() / (self._speed_lag * self._sample_dt)
-            if speed > config.max_speed:
-                return self._no_gesture, part.joint, Reason.TOO_FAST
-        path = normalise_path(resampled, config.human_scale_floor, config.origin)
-        scores = self.model.score(path[None])
-        leader = int(np.argmax(scores.posterior[0]))
-        if scores.nearest[0, leader] > self._novelty_limit[leader]:
-            return self._no_gesture, part.joint, Reason.UNLIKE_ANY_BEHAVIOUR
-        return np.append(scores.posterior[0], 0.0), part.joint, Reason.CLASSIFIED
+        first = int(np.searchsorted(times, now - self.config.window))
+        return self.observer.observe(times[first:], positions[first:], now)
 
     def _decide(self, now: float) -> Decision:
-        observation, joint, reason = self._observe(now)
+        observation = self.observe(now)
+        self.last_observation = observation
         self.stats.windows += 1
-        if reason:
-            self.stats.reasons[reason] = self.stats.reasons.get(reason, 0) + 1
-        vote = self.vote.update(now, observation)
-        self.stats.decisions_changed += int(vote.changed)
+        if observation.reason:
+            self.stats.reasons[observation.reason] = (
+                self.stats.reasons.get(observation.reason, 0) + 1
+            )
+        if observation.best is not None:
+            vector = np.append(observation.best.posterior, 0.0)
+            joint: str | None = observation.best.joint
+        else:
+            vector, joint = self._no_gesture, None
+        vote = self.vote.update(now, vector)
+        changed = vote.changed or self._ended_by_gap
+        self._ended_by_gap = False
+        self.stats.decisions_changed += int(changed)
         return Decision(
             time=now,
             behaviour=vote.current,
@@ -203,19 +170,19 @@ class DecisionMaker:
             probabilities={
                 label: float(p) for label, p in zip(self.labels, vote.weighted, strict=True)
             },
-            window_start=now - self.config.window,
+            window_start=now - observation.scale,
             window_end=now,
-            changed=vote.changed,
+            changed=changed,
             joint=joint,
-            reason=reason,
+            reason=observation.reason,
         )
 
 
 def run_stream(
-    track, model: BehaviourModel, config: RecogniserConfig
+    track, model: BehaviourModel, config: RecogniserConfig, **options
 ) -> tuple[list[Decision], DecisionMaker]:
     """Feed a recorded track frame by frame through a fresh :class:`DecisionMaker`."""
-    stream = DecisionMaker(model, config, track.joint_names)
+    stream = DecisionMaker(model, config, track.joint_names, **options)
     decisions = []
     for time, frame in zip(track.times, track.positions, strict=True):
         decision = stream.push(float(time), frame)

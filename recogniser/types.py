@@ -23,16 +23,22 @@ NO_GESTURE = "no_gesture"
 
 
 class Reason(StrEnum):
-    """Why a window's observation is all no gesture (``CLASSIFIED``: it is not)."""
+    """Why a window's observation is all no gesture (``CLASSIFIED``: it is not).
+
+    ``TRACKING_LOST``: the person (their shoulders, neck or torso) is not tracked now, the
+    one reason the service's failsafe hovers on; ``HAND_LOST``: the person is, but no hand
+    is tracked well enough to classify; ``NOT_A_MIME``: classified, and the learnt rejection
+    (:mod:`recogniser.rejection`) says it is everyday motion, not a mime.
+    """
 
     CLASSIFIED = ""
     WARMING_UP = "warming up"
     TRACKING_LOST = "tracking lost"
+    HAND_LOST = "hand not tracked"
     ARMS_AT_REST = "arms at rest"
-    OUTSIDE_GESTURE_SPACE = "outside gesture space"
     BOTH_HANDS_RAISED = "both hands raised"
     TOO_FAST = "too fast"
-    UNLIKE_ANY_BEHAVIOUR = "unlike any behaviour"
+    NOT_A_MIME = "not a mime"
 
 
 @dataclass(frozen=True)
@@ -76,10 +82,12 @@ class Decision:
 
 @dataclass
 class StreamStats:
-    """Counters of one stream: frames taken and refused, windows, changes, reasons."""
+    """Counters of one stream: frames taken and refused, windows, changes, reasons, and the
+    tracking gaps after which it started again."""
 
     frames: int = 0
     rejected_frames: int = 0  # out of order, duplicated, malformed
     windows: int = 0
     decisions_changed: int = 0
     reasons: dict[Reason, int] = field(default_factory=dict)
+    gaps: int = 0

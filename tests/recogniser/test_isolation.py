@@ -58,10 +58,23 @@ def test_whole_body_sway_cancels_relative_to_the_torso():
     assert abs(a.entropy - b.entropy) < 1e-9
 
 
-def test_untracked_frames_do_not_count_as_raised():
+def test_untracked_frames_do_not_count_as_active():
     positions = _still_person(raised_right=True)
     positions[::3, JOINTS.index("hand_right")] = np.nan  # a third of the frames lost
-    assert isolate_body_part(positions, JOINTS, min_raised_fraction=0.9) is None
+    assert isolate_body_part(positions, JOINTS, min_active_fraction=0.9) is None
+    assert isolate_body_part(positions, JOINTS, min_active_fraction=0.6).joint == "hand_right"
+
+
+@pytest.mark.parametrize("missing", ["torso", "neck", "shoulders"])
+def test_the_body_frame_falls_back_to_the_joints_the_data_has(missing):
+    """Shoulder centre, else neck, else torso: chosen from the frames, not from the names."""
+    positions = _still_person(raised_right=True)
+    gone = ("shoulder_left", "shoulder_right") if missing == "shoulders" else (missing,)
+    for joint in gone:
+        positions[:, JOINTS.index(joint)] = np.nan  # listed, never sent
+    part = isolate_body_part(positions, JOINTS)
+    assert part is not None and part.joint == "hand_right"
+    assert np.isfinite(part.path).all()
 
 
 def test_scale_floor_keeps_a_still_path_small():

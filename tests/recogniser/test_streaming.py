@@ -165,3 +165,127 @@ def test_twenty_scripted_sessions_are_recognised_without_wrong_commands(model, f
         recognised += len(matched)
     assert recognised >= 95 * total // 100
     assert wrong == 0
+
+
+def _without(track, joint):
+    """The track as a tracker that never sends ``joint`` would give it: the joint left out."""
+    keep = [n for n in track.joint_names if n != joint]
+    positions = track.positions[:, [track.joint_names.index(n) for n in keep]]
+    return type(track)(track.times, positions, tuple(keep))
+
+
+def _unsent(track, joint):
+    """The track as a hub that lists ``joint`` but never receives it gives it: NaN throughout."""
+    positions = np.array(track.positions)
+    positions[:, track.joint_names.index(joint)] = np.nan
+    return type(track)(track.times, positions, track.joint_names)
+
+
+@pytest.mark.parametrize(
+    "variant",
+    [
+        pytest.param(lambda t: _without(_without(_without(t, "torso"), "wrist_left"), "wrist_right"),
+                     id="thesis tracker: no torso, no wrists"),
+        pytest.param(lambda t: _unsent(t, "torso"), id="torso listed, never sent"),
+        pytest.param(lambda t: _unsent(t, "neck"), id="neck listed, never sent"),
+    ],
+)
+def test_a_missing_torso_or_neck_falls_back_to_the_joints_that_are_there(model, fitted, variant):
+    track, segments = scripted_session(random_state=2)
+    decisions, stream = run_stream(variant(track), model, fitted[1])
+    assert [b for _, b in _emitted(decisions)] == [s.behaviour for s in segments]
+    # The person is tracked throughout: no window may say otherwise (the service would hover).
+    assert stream.stats.reasons.get(Reason.TRACKING_LOST, 0) == 0
+
+
+def test_a_pending_behaviour_is_not_decided_across_a_tracking_gap(model, fitted):
+    track, segments = scripted_session(behaviours=("hover",), idle=(2.0, 2.0), random_state=5)
+    stream = DecisionMaker(model, fitted[1], track.joint_names)
+    for k, (t, frame) in enumerate(zip(track.times, track.positions, strict=True)):
+        decision = stream.push(float(t), frame)
+        if decision is not None and decision.candidate == "hover":
+            assert decision.behaviour == NO_GESTURE  # leading, but not yet held for its dwell
+            break
+    else:
+        pytest.fail("hover never led the vote")
+    # Tracking stops for 3 s; the hand is still raised when it comes back.
+    after = [stream.push(float(t) + 3.0, f) for t, f in zip(track.times[k + 1 : k + 10],
+                                                             track.positions[k + 1 : k + 10],
+                                                             strict=True)]
+    decided = [d.behaviour for d in after if d is not None]
+    assert decided and NO_GESTURE in decided and "hover" not in decided
+
+
+def _mime(track, moves):
+    """``track`` (a still person) with the right hand moved through ``moves``: a list of
+    (seconds, path function of s in [0, 1] -> (n, 3) relative to the torso), one after the
+    other from t = 2 s, the hand resting before and after."""
+    positions = np.array(track.positions)
+    torso = positions[:, JOINTS.index("torso")]
+    rest = positions[0, JOINTS.index("hand_right")] - torso[0]
+    t = track.times - track.times[0]
+    path = np.repeat(rest[None], len(t), 0)
+    start = 2.0
+    for seconds, move in moves:
+        inside = (t >= start) & (t < start + seconds)
+        path[inside] = move((t[inside] - start) / seconds)
+        start += seconds
+    positions[:, JOINTS.index("hand_right")] = torso + path
+    return positions, start
+
+
+def _line(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return lambda s: a + (3 * s**2 - 2 * s**3)[:, None] * (b - a)
+
+
+REST = np.array([-0.22, -0.28, 0.05])
+
+
+@pytest.mark.parametrize(
+    ("expected", "moves"),
+    [
+        pytest.param(
+            "take_off",
+            [(0.5, _line(REST, [-0.15, -0.02, 0.3])), (0.8, _line([-0.15, -0.02, 0.3],
+                                                                   [-0.15, 0.3, 0.3])),
+             (0.5, _line([-0.15, 0.3, 0.3], REST))],
+            id="a 0.8 s take-off with no holds",
+        ),
+        pytest.param(
+            "circle",
+            [(0.6, _line(REST, [-0.15, 0.1, 0.3])),
+             (2.0, lambda s: np.column_stack([-0.15 + 0.15 * np.sin(4 * np.pi * s),
+                                              0.25 - 0.15 * np.cos(4 * np.pi * s),
+                                              np.full_like(s, 0.3)])),
+             (0.6, _line([-0.15, 0.1, 0.3], REST))],
+            id="two turns drawn upright",
+        ),
+        pytest.param(
+            "summon",
+            [(0.6, _line(REST, [-0.15, 0.2, 0.55])), (1.2, _line([-0.15, 0.2, 0.55],
+                                                                  [-0.34, 0.2, -0.05])),
+             (0.6, _line([-0.34, 0.2, -0.05], REST))],
+            id="a summon ending beside the body",
+        ),
+    ],
+)
+def test_a_mime_as_people_make_it_is_recognised(model, fitted, expected, moves):
+    track, _ = scripted_session(behaviours=(), idle=(8.0, 8.0), random_state=11)
+    positions, end = _mime(track, moves)
+    stream = DecisionMaker(model, fitted[1], track.joint_names)
+    emitted = _emitted(_decide_all(stream, track.times, positions))
+    assert [b for _, b in emitted] == [expected]
+    assert 2.0 < emitted[0][0] < end + 1.0
+
+
+def test_waving_hello_is_not_a_hover(model, fitted):
+    """A hand waved beside the head at 2.5 Hz for 3 s: 8 cm side to side, a speed no gate
+    on displacement over 0.2 s sees (0.2 s is half a period)."""
+    track, _ = scripted_session(behaviours=(), idle=(8.0, 8.0), random_state=12)
+    beside_head = np.array([-0.4, 0.55, 0.08])
+    wave = lambda s: beside_head + np.outer(0.08 * np.sin(2 * np.pi * 7.5 * s), [1.0, 0, 0])  # noqa: E731
+    positions, _ = _mime(track, [(0.6, _line(REST, beside_head)), (3.0, wave),
+                                 (0.6, _line(beside_head, REST))])
+    stream = DecisionMaker(model, fitted[1], track.joint_names)
+    assert _emitted(_decide_all(stream, track.times, positions)) == []

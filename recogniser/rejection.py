@@ -1,0 +1,247 @@
+"""The learnt rejection of non-mimes: how likely a window led by a behaviour is a mime of it.
+
+Model
+-----
+One gradient-boosted ensemble of depth-3 regression trees per behaviour ``c``, on the window
+features of :mod:`recogniser.window_features`, fitted for the log-loss (scikit-learn's
+``GradientBoostingClassifier``, initial prediction 0):
+``P(mime | x, leader c) = sigmoid(eta sum_t f_ct(x))``, ``f_ct`` the value of the leaf tree
+``t`` sends ``x`` to. It is fitted on windows the stream classified, led by ``c``:
+positives are windows inside the stroke of a mime of ``c``; negatives are windows of real
+and generated everyday motion, and of mimes of other behaviours that ``c`` led. Which data,
+and the command that fits it: ``docs/method-choices.md``, ``python -m
+evaluation.fit_rejection``. The stream keeps a window only if this probability reaches
+``RecogniserConfig.rejection_threshold``, chosen on the operating curve of the tuning data.
+
+Why trees, not a logistic regression: the rejection must be strict where everyday motion is
+common and lenient where mimes are (a still hand near the head is a scratch, in front of the
+chest a hover; an arc of 0.6 turns is a swing, of 0.9 a circle). A linear model on the same
+features let through a third of the real everyday windows a tree ensemble rejects at the
+same recall (``docs/method-choices.md``, "measured and not kept").
+
+The trees are stored as arrays in a complete binary layout (internal nodes ``0..6``,
+children of ``i`` at ``2i + 1`` (``<=`` threshold) and ``2i + 2``; leaves ``7..14``), an early
+leaf padded with ``+inf`` thresholds, so evaluating every tree of a batch is three numpy
+steps. Features are compared in float32, as scikit-learn's trees compare them, so the arrays
+give the fitted model's probabilities exactly (a test pins it). The parameters are kept in
+:mod:`recogniser.rejection_parameters` (written by the fitting command, not by hand): the
+service needs none of the data they were learnt from. A behaviour that the model has no trees
+for (a library may add one) is never rejected here: probability 1 (the service never flies a
+behaviour it does not know, ``service.safety``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .window_features import FEATURES
+
+DEPTH = 3
+INTERNAL = 2**DEPTH - 1
+LEAVES = 2**DEPTH
+
+
+@dataclass(frozen=True)
+class Trees:
+    """One behaviour's ensemble: ``feature``/``threshold`` ``(T, 7)``, ``leaf`` ``(T, 8)``
+    values, and the learning rate ``eta`` (module docstring)."""
+
+    feature: np.ndarray
+    threshold: np.ndarray
+    leaf: np.ndarray
+    eta: float
+
+    def __post_init__(self) -> None:
+        feature = np.asarray(self.feature, dtype=np.intp)
+        threshold = np.asarray(self.threshold, dtype=float)
+        leaf = np.asarray(self.leaf, dtype=float)
+        n = feature.shape[0] if feature.ndim == 2 else -1
+        if feature.shape != (n, INTERNAL) or threshold.shape != (n, INTERNAL):
+            raise ValueError(f"trees need ({INTERNAL},) features and thresholds each")
+        if leaf.shape != (n, LEAVES) or not np.isfinite(leaf).all():
+            raise ValueError(f"trees need {LEAVES} finite leaf values each")
+        if ((feature < 0) | (feature >= len(FEATURES))).any() or np.isnan(threshold).any():
+            raise ValueError("tree splits must name a window feature and a threshold")
+        if not (np.isfinite(self.eta) and self.eta > 0):
+            raise ValueError(f"the learning rate must be positive, got {self.eta}")
+        object.__setattr__(self, "feature", feature)
+        object.__setattr__(self, "threshold", threshold)
+        object.__setattr__(self, "leaf", leaf)
+
+    def raw(self, features: np.ndarray) -> np.ndarray:
+        """``eta sum_t f_t(x)`` for features ``(n, F)``."""
+        x = np.asarray(features, dtype=np.float32).astype(float)
+        trees = np.arange(self.feature.shape[0])
+        node = np.zeros((x.shape[0], trees.size), dtype=np.intp)
+        for _ in range(DEPTH):
+            split = self.feature[trees, node]
+            right = np.take_along_axis(x, split, axis=1) > self.threshold[trees, node]
+            node = 2 * node + 1 + right
+        return self.eta * self.leaf[trees, node - INTERNAL].sum(axis=1)
+
+
+@dataclass(frozen=True)
+class MimeRejection:
+    """Per-behaviour boosted trees on window features.
+
+    Attributes
+    ----------
+    features : tuple of str
+        The feature names the trees split on (must be :data:`FEATURES`).
+    trees : mapping of str to Trees
+        One ensemble per behaviour.
+    """
+
+    features: tuple[str, ...]
+    trees: Mapping[str, Trees]
+
+    def __post_init__(self) -> None:
+        if tuple(self.features) != FEATURES:
+            raise ValueError(
+                "the rejection model was fitted on other window features than "
+                "recogniser.window_features computes; refit it (python -m evaluation.fit_rejection)"
+            )
+
+    @property
+    def behaviours(self) -> tuple[str, ...]:
+        return tuple(self.trees)
+
+    def probabilities(self, features: np.ndarray, behaviour: str) -> np.ndarray:
+        """``P(mime)`` of windows ``(n, F)`` all led by ``behaviour``."""
+        features = np.atleast_2d(np.asarray(features, float))
+        if behaviour not in self.trees:
+            return np.ones(features.shape[0])
+        raw = self.trees[behaviour].raw(features)
+        return 1.0 / (1.0 + np.exp(-np.clip(raw, -50.0, 50.0)))
+
+    def probability(self, features: np.ndarray, behaviour: str) -> float:
+        """``P(mime)`` of one window's features ``(F,)`` led by ``behaviour``."""
+        return float(self.probabilities(features, behaviour)[0])
+
+    def as_dict(self) -> dict:
+        return {
+            "features": list(self.features),
+            "behaviours": {
+                b: {
+                    "eta": t.eta,
+                    "feature": t.feature.tolist(),
+                    "threshold": [[_short(v) for v in row] for row in t.threshold],
+                    "leaf": [[_short(v) for v in row] for row in t.leaf],
+                }
+                for b, t in self.trees.items()
+            },
+        }
+
+    @classmethod
+    def from_dict(cls, parameters: Mapping) -> MimeRejection:
+        trees = {
+            b: Trees(
+                np.array(p["feature"]),
+                np.array(p["threshold"], float),
+                np.array(p["leaf"], float),
+                float(p["eta"]),
+            )
+            for b, p in parameters["behaviours"].items()
+        }
+        return cls(tuple(parameters["features"]), trees)
+
+    @classmethod
+    def fit(
+        cls,
+        features: np.ndarray,
+        behaviours: Sequence[str],
+        is_mime: np.ndarray,
+        weights: np.ndarray | None = None,
+        n_trees: int = 100,
+        eta: float = 0.1,
+        random_state: int = 0,
+    ) -> MimeRejection:
+        """Fit one boosted ensemble per leading behaviour (scikit-learn) and keep its trees.
+
+        Parameters
+        ----------
+        features : array (n, F)
+        behaviours : sequence of str
+            Each window's leading behaviour.
+        is_mime : array (n,) of bool
+        weights : array (n,), optional
+            Per-window sample weights.
+        n_trees, eta : int, float
+            Boosting rounds and learning rate.
+        random_state : int
+            Seeds the row subsampling (half the windows per tree).
+        """
+        from sklearn.ensemble import GradientBoostingClassifier
+
+        features = np.asarray(features, float)
+        leaders = np.asarray(behaviours)
+        target = np.asarray(is_mime, bool)
+        weights = np.ones(len(target)) if weights is None else np.asarray(weights, float)
+        trees = {}
+        for behaviour in sorted(set(leaders.tolist())):
+            rows = leaders == behaviour
+            if len(set(target[rows].tolist())) < 2:
+                raise ValueError(f"{behaviour}: need windows of both mimes and non-mimes to fit")
+            model = GradientBoostingClassifier(
+                n_estimators=n_trees,
+                learning_rate=eta,
+                max_depth=DEPTH,
+                subsample=0.5,
+                init="zero",
+                random_state=random_state,
+            )
+            model.fit(features[rows], target[rows], sample_weight=weights[rows])
+            trees[behaviour] = _export(model, eta)
+        return cls(FEATURES, trees)
+
+
+def _export(model, eta: float) -> Trees:
+    """The fitted regression trees of a binary GradientBoostingClassifier, in the complete
+    layout of the module docstring."""
+    features, thresholds, leaves = [], [], []
+    for estimator in model.estimators_[:, 0]:
+        tree = estimator.tree_
+        feature = np.zeros(INTERNAL, dtype=np.intp)
+        threshold = np.full(INTERNAL, np.inf)
+        leaf = np.zeros(LEAVES)
+
+        def place(node: int, slot: int, depth: int) -> None:
+            if depth == DEPTH:  # a leaf at full depth
+                leaf[slot - INTERNAL] = tree.value[node].ravel()[0]
+                return
+            if tree.children_left[node] == -1:  # an early leaf: every path below ends here
+                value = tree.value[node].ravel()[0]
+                first = slot
+                for _ in range(DEPTH - depth):
+                    first = 2 * first + 1
+                leaf[first - INTERNAL : first - INTERNAL + 2 ** (DEPTH - depth)] = value
+                return
+            feature[slot] = tree.feature[node]
+            threshold[slot] = tree.threshold[node]
+            place(tree.children_left[node], 2 * slot + 1, depth + 1)
+            place(tree.children_right[node], 2 * slot + 2, depth + 1)
+
+        place(0, 0, 0)
+        features.append(feature)
+        thresholds.append(threshold)
+        leaves.append(leaf)
+    return Trees(np.array(features), np.array(thresholds), np.array(leaves), eta)
+
+
+def _short(value: float) -> float:
+    """A float as kept in the parameters file: +inf as is, else 9 significant digits (the
+    thresholds are float32 midpoints; 9 digits round-trip a float32)."""
+    return value if not np.isfinite(value) else float(f"{value:.9g}")
+
+
+def default_rejection() -> MimeRejection | None:
+    """The fitted model shipped with pantomime (:mod:`recogniser.rejection_parameters`), or
+    None if none has been fitted for the current features."""
+    from .rejection_parameters import PARAMETERS
+
+    if not PARAMETERS or tuple(PARAMETERS.get("features", ())) != FEATURES:
+        return None
+    return MimeRejection.from_dict(PARAMETERS)

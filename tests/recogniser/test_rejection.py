@@ -1,0 +1,57 @@
+"""The learnt rejection: stored trees give the fitted model's probabilities exactly."""
+
+import numpy as np
+import pytest
+from sklearn.ensemble import GradientBoostingClassifier
+
+from recogniser.rejection import MimeRejection, Trees, default_rejection
+from recogniser.window_features import FEATURES
+
+
+def _data(n=2000, seed=0):
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=(n, len(FEATURES)))
+    y = (X[:, 2] + X[:, 5] ** 2 + 0.3 * rng.normal(size=n)) > 1.0
+    return X, y
+
+
+def test_the_stored_trees_are_the_fitted_ensemble():
+    X, y = _data()
+    rejection = MimeRejection.fit(X, ["hover"] * len(y), y, n_trees=40)
+    reference = GradientBoostingClassifier(
+        n_estimators=40, learning_rate=0.1, max_depth=3, subsample=0.5, init="zero",
+        random_state=0,
+    ).fit(X, y)
+    expected = reference.predict_proba(X)[:, 1]
+    np.testing.assert_allclose(rejection.probabilities(X, "hover"), expected, atol=1e-12)
+    # and through the parameters file's format (9 significant digits)
+    stored = MimeRejection.from_dict(rejection.as_dict())
+    np.testing.assert_allclose(stored.probabilities(X, "hover"), expected, atol=1e-7)
+    assert stored.probability(X[0], "hover") == pytest.approx(expected[0], abs=1e-7)
+
+
+def test_a_behaviour_without_trees_is_never_rejected():
+    X, y = _data(500)
+    rejection = MimeRejection.fit(X, ["hover"] * len(y), y, n_trees=5)
+    assert rejection.probability(X[0], "bob") == 1.0
+
+
+def test_bad_parameters_are_refused():
+    X, y = _data(300)
+    with pytest.raises(ValueError, match="both"):
+        MimeRejection.fit(X, ["hover"] * len(y), np.ones(len(y), bool))
+    with pytest.raises(ValueError, match="features"):
+        MimeRejection(("a", "b"), {})
+    tree = dict(feature=np.zeros((1, 7)), threshold=np.zeros((1, 7)), leaf=np.zeros((1, 8)))
+    with pytest.raises(ValueError, match="feature"):
+        Trees(**{**tree, "feature": np.full((1, 7), len(FEATURES))}, eta=0.1)
+    with pytest.raises(ValueError, match="leaf"):
+        Trees(**{**tree, "leaf": np.full((1, 8), np.nan)}, eta=0.1)
+    with pytest.raises(ValueError, match="learning rate"):
+        Trees(**tree, eta=0.0)
+
+
+def test_the_shipped_model_covers_the_five_behaviours():
+    rejection = default_rejection()
+    assert rejection is not None, "recogniser/rejection_parameters.py holds no fitted model"
+    assert set(rejection.behaviours) == {"take_off", "land", "hover", "summon", "circle"}
