@@ -16,6 +16,7 @@ from __future__ import annotations
 import threading
 import time as wallclock
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from contract.keys import check_user
@@ -52,12 +53,31 @@ class HubMetrics:
 
 
 class StreamHub:
-    """Route joint frames to per-user decision makers and keep their current decisions."""
+    """Route joint frames to per-user decision makers and keep their current decisions.
 
-    def __init__(self, model: BehaviourModel, config: RecogniserConfig, max_users: int = 64):
+    Parameters
+    ----------
+    model : BehaviourModel
+    config : RecogniserConfig
+    max_users : int
+        Users beyond this many are refused (counted ``"capacity"``).
+    streams : callable, optional
+        Makes a new user's :class:`DecisionMaker` (default: ``DecisionMaker(model, config,
+        JOINTS)`` with the shipped rejection); the evaluation passes its own to replay
+        recorded windows through this same path.
+    """
+
+    def __init__(
+        self,
+        model: BehaviourModel,
+        config: RecogniserConfig,
+        max_users: int = 64,
+        streams: Callable[[], DecisionMaker] | None = None,
+    ):
         self.model = model
         self.config = config
         self.max_users = max_users
+        self._streams = streams or (lambda: DecisionMaker(model, config, JOINTS))
         self.metrics = HubMetrics()
         self._users: dict[str, UserState] = {}
         self._lock = threading.Lock()
@@ -81,7 +101,7 @@ class StreamHub:
                 if len(self._users) >= self.max_users:
                     self._drop("capacity", f"{user}: more than {self.max_users} users")
                     return None
-                state = UserState(DecisionMaker(self.model, self.config, JOINTS))
+                state = UserState(self._streams())
                 self._users[user] = state
             state.last_frame_wall = wallclock.monotonic()
             if frame.user_ned is not None and frame.time >= state.user_ned_time:

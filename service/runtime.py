@@ -48,12 +48,11 @@ class Service:
     ):
         self.settings = settings
         if model is None or config is None:
-            model, config = train(settings.library)
+            model, config = train(settings.library, settings.recogniser)
         self.hub = StreamHub(model, config, max_users=settings.max_users)
         self.gate = SafetyGate(
             SafetySettings(
-                min_confidence=settings.min_confidence,
-                dwell_s=settings.dwell_s,
+                max_gap_s=config.max_gap,
                 stall_s=settings.stall_s,
                 max_height_m=settings.max_height_m,
                 geofence_radius_m=settings.geofence_radius_m,

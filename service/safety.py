@@ -11,8 +11,6 @@ disabled           gesture control is off (the default; :meth:`SafetyGate.enable
 not controller     the decision is not from the user who took control
 no gesture         the behaviour is ``no_gesture``
 unknown behaviour  the behaviour names no action
-low confidence     the run's peak ``confidence`` has not reached ``min_confidence``
-dwell              the behaviour has not yet been the decided one for ``dwell_s``
 duplicate          this run of the behaviour has already been acted on (one intent per run)
 already in the     take_off while flying
 air
@@ -26,18 +24,29 @@ too close to the   circle whose orbit would pass nearer the user than
 user               ``summon_stop_distance_m`` (e.g. a circle right after a summon)
 =================  ==========================================================================
 
-A *run* is the span during which one user's decided behaviour stays the same; its clock is
-the ``now`` passed in (the caller's monotonic clock, not the frames' clock). A run that was
-already going when gesture control was enabled, or when its user took control, never acts:
-the person has to begin the gesture again.
+The gate has **no confidence threshold and no hold of its own**: the recogniser's stream
+(:class:`recogniser.voting.HanningVote`, configured by ``RecogniserConfig``) is the one
+confidence and dwell mechanism, and a behaviour it decides acts at once. (Before, the gate's
+own 0.8 confidence and 0.2 s hold on top of the stream's refused 7 of 100 scripted mimes
+and half of the generated people's.)
+
+A *run* is the span during which one user's decided behaviour stays the same; it acts on its
+first decision, once. A run that was already going when gesture control was enabled, or when
+its user took control, never acts: the person has to begin the gesture again. A run never
+spans a tracking gap: decisions more than ``max_gap_s`` apart on the frames' clock end it,
+and a behaviour that carries on across the gap never acts (the stream, which forgets
+everything at a gap, must decide it again from frames after it).
 
 :meth:`SafetyGate.on_tick` watches the controlling user's stream: a stall or lost tracking
 while the drone is in the air yields one ``hover`` (not one per tick) until the stream is
-healthy again. :meth:`SafetyGate.stop` always works: it latches gesture control off and
+healthy again. Lost tracking is the stream's :attr:`~recogniser.types.Reason.TRACKING_LOST`:
+the person's body (shoulders, else neck, else torso) is not tracked in the newest window. A
+hand out of sight, an arm lowered, a joint a tracker lists but never sends are not lost
+tracking: an orbit under way goes on. :meth:`SafetyGate.stop` always works: it latches gesture control off and
 returns a ``stop`` intent.
 
 >>> from recogniser.types import Decision
->>> gate = SafetyGate(SafetySettings(gesture_control=True, dwell_s=0.0))
+>>> gate = SafetyGate(SafetySettings(gesture_control=True))
 >>> gate.take_control("alice")
 >>> land = Decision(0.0, "land", "land", {"land": 0.95, "no_gesture": 0.05}, -1.5, 0.0, True)
 >>> intent = gate.on_decision("alice", land, 0.0, None)
@@ -73,10 +82,9 @@ class SafetySettings:
 
     Parameters
     ----------
-    min_confidence : float
-        Smallest vote share a behaviour needs to act.
-    dwell_s : float
-        How long a behaviour must stay the decided one before it acts.
+    max_gap_s : float
+        Decisions further apart than this (seconds, the frames' clock) are across a tracking
+        gap (the recogniser's ``max_gap``).
     stall_s : float
         Seconds without a frame from the controlling user after which a flying drone hovers.
     max_height_m : float
@@ -91,13 +99,12 @@ class SafetySettings:
         Where the user stands, metres (north, east, down) from home, when the tracker does
         not say (a decision's ``user_ned``, see :mod:`contract.payload`).
     gesture_control : bool
-        Whether gestures fly the drone from the start. Off by default: on everyday motion
-        the recogniser still makes 0.02-0.4 false commands a minute, so a person must turn
-        it on.
+        Whether gestures fly the drone from the start. Off by default: false commands on
+        everyday motion are rare but not impossible (``docs/evaluation-people.md``), so a
+        person must turn it on.
     """
 
-    min_confidence: float = 0.8
-    dwell_s: float = 0.2
+    max_gap_s: float = 0.5
     stall_s: float = 1.0
     max_height_m: float = 10.0
     geofence_radius_m: float = 20.0
@@ -108,14 +115,12 @@ class SafetySettings:
     gesture_control: bool = False
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.min_confidence <= 1.0:
-            raise ValueError(f"min_confidence must be in [0, 1], got {self.min_confidence}")
-        positive = ("stall_s", "max_height_m", "geofence_radius_m")
+        positive = ("max_gap_s", "stall_s", "max_height_m", "geofence_radius_m")
         for name in (*positive, "takeoff_height_m", "orbit_radius_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value}")
-        for name in ("dwell_s", "summon_stop_distance_m"):
+        for name in ("summon_stop_distance_m",):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a number >= 0, got {value}")
@@ -134,14 +139,12 @@ class SafetySettings:
 
 @dataclass
 class _Run:
-    """One user's current decided behaviour: since when, and whether it has been acted on."""
+    """One user's current decided behaviour: its newest decision's time (the frames' clock)
+    and whether it has been acted on."""
 
     behaviour: str
-    since: float
+    last_time: float
     acted: bool = False
-    # The weighted vote peaks while the stroke is in the window and then decays; the run
-    # acts once it has been decided for dwell_s and was confident enough at some point.
-    peak_confidence: float = 0.0
 
 
 class SafetyGate:
@@ -231,7 +234,7 @@ class SafetyGate:
         decision : Decision
             The stream's decision after one window.
         now : float
-            The caller's monotonic clock (seconds); dwell is measured on it.
+            The caller's monotonic clock (seconds); kept in the log of what acted when.
         drone : DroneState or None
             The vehicle's latest state (None: no vehicle configured).
         user_ned : tuple of float, optional
@@ -239,8 +242,14 @@ class SafetyGate:
         """
         behaviour = decision.behaviour
         run = self._runs.get(user)
-        if run is None or run.behaviour != behaviour:
-            run = self._runs[user] = _Run(behaviour, now)
+        across_gap = run is not None and not (
+            decision.time - run.last_time <= self.settings.max_gap_s
+        )
+        if run is None or run.behaviour != behaviour or across_gap:
+            carried = across_gap and run is not None and run.behaviour == behaviour
+            # A behaviour carried on across a gap was decided on frames before it: never acts.
+            run = self._runs[user] = _Run(behaviour, decision.time, acted=carried)
+        run.last_time = decision.time
         self._last_reason[user] = decision.reason
 
         if not self.enabled:
@@ -251,18 +260,10 @@ class SafetyGate:
             return self._refuse(Refusal.NO_GESTURE)
         if behaviour not in ACTION_OF_BEHAVIOUR:
             return self._refuse(Refusal.UNKNOWN_BEHAVIOUR)
-        confidence = decision.confidence
-        if confidence >= run.peak_confidence:  # NaN never raises the peak
-            run.peak_confidence = confidence
-        if not run.peak_confidence >= self.settings.min_confidence:
-            return self._refuse(Refusal.LOW_CONFIDENCE)
-        held = now - run.since
-        if held < self.settings.dwell_s:
-            return self._refuse(Refusal.DWELL)
         if run.acted:
             return self._refuse(Refusal.DUPLICATE)
         run.acted = True  # whatever the outcome below, this run has had its say
-        reason = f"{behaviour} (confidence {confidence:.2f}, held {held:.1f} s)"
+        reason = f"{behaviour} (confidence {decision.confidence:.2f})"
         return self._intent(ACTION_OF_BEHAVIOUR[behaviour], user, reason, drone, user_ned)
 
     def on_tick(

@@ -4,6 +4,11 @@ Environment variables are ``PANTOMIME_<FIELD>`` (e.g. ``PANTOMIME_TOKEN``,
 ``PANTOMIME_DRONE_URL``); list fields take JSON (``PANTOMIME_ZENOH_LISTEN='["tcp/..."]'``).
 The REST server binds to localhost unless told otherwise. Without a token, endpoints that
 change anything refuse every request.
+
+The recogniser's settings are the ``[recogniser]`` table of the file (or
+``PANTOMIME_RECOGNISER`` as JSON): a :class:`recogniser.config.RecogniserConfig`, checked when
+the settings load. Its vote and dwell are the one confidence and dwell mechanism between a
+person and the drone; the safety gate has none of its own.
 """
 
 from __future__ import annotations
@@ -13,6 +18,8 @@ from pathlib import Path
 
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from recogniser.config import RecogniserConfig
 
 
 class ServiceSettings(BaseSettings):
@@ -31,14 +38,13 @@ class ServiceSettings(BaseSettings):
     # Recogniser
     library: str = "synthetic"
     max_users: int = Field(16, ge=1)
+    recogniser: RecogniserConfig = Field(default_factory=RecogniserConfig)
     # Drone (None: recognise only, fly nothing)
     drone_url: str | None = "udpin://0.0.0.0:14540"
     takeoff_height_m: float = Field(3.0, gt=0)
     orbit_radius_m: float = Field(2.0, gt=0)
     # Safety gates (docs/safety.md)
     gesture_control: bool = False
-    min_confidence: float = Field(0.8, ge=0, le=1)
-    dwell_s: float = Field(0.2, ge=0)
     stall_s: float = Field(1.0, gt=0)
     max_height_m: float = Field(10.0, gt=0)
     geofence_radius_m: float = Field(20.0, gt=0)

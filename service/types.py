@@ -32,8 +32,6 @@ class Refusal(StrEnum):
     CONTROL_TAKEN = "control taken"
     NO_GESTURE = "no gesture"
     UNKNOWN_BEHAVIOUR = "unknown behaviour"
-    LOW_CONFIDENCE = "low confidence"
-    DWELL = "dwell"
     DUPLICATE = "duplicate"
     ALREADY_IN_THE_AIR = "already in the air"
     NOT_IN_THE_AIR = "not in the air"

@@ -17,18 +17,18 @@ from service.types import DroneState, Intent
 
 
 def decision(
-    behaviour: str, confidence: float = 0.95, reason: Reason = Reason.CLASSIFIED
+    behaviour: str, confidence: float = 0.95, reason: Reason = Reason.CLASSIFIED, time: float = 1.0
 ) -> Decision:
-    """A stream decision for ``behaviour`` at ``confidence``."""
+    """A stream decision for ``behaviour`` at ``confidence``, at ``time`` (the frames' clock)."""
     others = {*BEHAVIOURS, NO_GESTURE} - {behaviour}
     share = (1.0 - confidence) / len(others)
     probabilities = {behaviour: confidence, **dict.fromkeys(others, share)}
-    return Decision(1.0, behaviour, behaviour, probabilities, -0.5, 1.0, False, None, reason)
+    return Decision(time, behaviour, behaviour, probabilities, time - 1.5, time, False, None, reason)
 
 
 def feed(g: SafetyGate, behaviour: str, t: float, drone=None, user="alice", user_ned=None, **kw):
-    """``g.on_decision`` for one decision of ``user``."""
-    return g.on_decision(user, decision(behaviour, **kw), t, drone, user_ned)
+    """``g.on_decision`` for one decision of ``user`` made at ``t`` (frames and caller alike)."""
+    return g.on_decision(user, decision(behaviour, time=t, **kw), t, drone, user_ned)
 
 
 def flying(north: float = 5.0, east: float = 0.0, height: float = 3.0) -> DroneState:
@@ -62,8 +62,7 @@ def on_ground(north: float = 0.0, east: float = 0.0) -> DroneState:
 
 
 def gate(**settings) -> SafetyGate:
-    """A gate with gesture control on and alice in control (dwell pinned at 0.5 s)."""
-    settings.setdefault("dwell_s", 0.5)
+    """A gate with gesture control on and alice in control."""
     g = SafetyGate(SafetySettings(gesture_control=True, **settings))
     g.take_control("alice")
     return g
@@ -90,23 +89,24 @@ def test_gesture_control_is_off_by_default_and_refuses() -> None:
     assert g.counters == {"disabled": 11}
 
 
-def test_a_behaviour_held_for_the_dwell_gives_one_intent() -> None:
+def test_a_decided_behaviour_gives_one_intent_at_once() -> None:
+    """The stream's vote and dwell are the one mechanism: what it decides acts on its first
+    decision, once (one intent per run, not one per window)."""
     g = gate()
     intents = hold(g, "land", seconds=2.0)  # 11 decisions, 0.2 s apart
     assert len(intents) == 1
     t, intent = intents[0]
-    assert t == pytest.approx(0.6)  # the first decision at or past 0.5 s of dwell
+    assert t == 0.0
     assert intent == Intent("land", "alice", reason=intent.reason)
     assert intent.reason.startswith("land (confidence 0.95")
-    assert g.counters == {"dwell": 3, "duplicate": 7}
+    assert g.counters == {"duplicate": 10}
 
 
-def test_the_dwell_restarts_when_the_behaviour_changes() -> None:
+def test_a_new_behaviour_acts_at_once() -> None:
     g = gate()
-    assert feed(g, "land", 0.0, None) is None
-    assert feed(g, "hover", 0.4, None) is None  # a new run starts at 0.4
-    assert feed(g, "hover", 0.8, None) is None  # held 0.4 s < 0.5
-    assert feed(g, "hover", 0.9, None) is not None
+    assert feed(g, "land", 0.0, None) is not None
+    assert feed(g, "hover", 0.4, None) is not None  # a new run
+    assert feed(g, "hover", 0.5, None) is None
 
 
 def test_the_same_behaviour_again_after_a_pause_acts_again() -> None:
@@ -134,13 +134,13 @@ def test_only_the_controller_flies() -> None:
         g.take_control("")
 
 
-def test_low_confidence_is_refused() -> None:
+def test_the_gate_adds_no_confidence_threshold_of_its_own() -> None:
+    """A behaviour the stream decided at its enter threshold acts: a second threshold here
+    refused half of what the recogniser decided (docs/method-choices.md)."""
     g = gate()
-    assert hold(g, "land", confidence=0.79) == []
-    assert g.counters == {"low confidence": 4}
-    assert hold(g, "hover", confidence=math.nan, start=5.0) == []
-    assert g.counters["low confidence"] == 8
-    assert len(hold(g, "circle", confidence=0.8, start=10.0, drone=flying())) == 1
+    assert len(hold(g, "land", confidence=0.61)) == 1
+    assert len(hold(g, "circle", confidence=0.65, start=10.0, drone=flying())) == 1
+    assert "low confidence" not in g.counters
 
 
 def test_no_gesture_and_unknown_behaviours_are_refused() -> None:
@@ -194,10 +194,10 @@ def test_take_off_height_is_clamped_to_the_maximum() -> None:
 def test_take_off_is_refused_in_the_air_and_outside_the_fence() -> None:
     g = gate()
     assert hold(g, "take_off", drone=flying()) == []
-    assert g.counters == {"dwell": 3, "already in the air": 1}
+    assert g.counters == {"already in the air": 1, "duplicate": 3}
     g = gate(geofence_radius_m=20.0)
     assert hold(g, "take_off", drone=on_ground(north=15.0, east=15.0)) == []
-    assert g.counters == {"dwell": 3, "geofence": 1}
+    assert g.counters == {"geofence": 1, "duplicate": 3}
 
 
 def test_summon_stops_short_of_the_user_at_the_drone_height() -> None:
@@ -233,7 +233,7 @@ def test_a_tracked_user_outside_the_fence_is_refused() -> None:
     # (a malformed user_ned never gets this far: contract.payload refuses the frame)
     g = gate(geofence_radius_m=20.0)
     assert hold(g, "summon", drone=flying(), user_ned=(25.0, 0.0, 0.0)) == []
-    assert g.counters == {"dwell": 3, "user outside geofence": 1}
+    assert g.counters == {"user outside geofence": 1, "duplicate": 3}
 
 
 def test_summon_and_circle_need_a_flying_drone_with_a_position() -> None:
@@ -319,8 +319,8 @@ def test_no_failsafe_hover_on_the_ground_without_control_or_when_disabled() -> N
 @pytest.mark.parametrize(
     "bad",
     [
-        {"min_confidence": 1.5},
-        {"dwell_s": -1.0},
+        {"max_gap_s": 0.0},
+        {"max_gap_s": math.nan},
         {"stall_s": 0.0},
         {"max_height_m": math.inf},
         {"geofence_radius_m": 2.0, "orbit_radius_m": 2.0},
@@ -351,9 +351,19 @@ def test_the_gate_is_pure() -> None:
     assert imported <= {"__future__", "logging", "math", "dataclasses", "recogniser", "types", ""}
 
 
-def test_a_run_that_was_confident_at_its_peak_acts_after_the_dwell() -> None:
-    g = gate()
-    feed(g, "circle", 0.0, flying(), confidence=0.93)  # peak as the stroke ends
-    assert feed(g, "circle", 0.3, flying(), confidence=0.7) is None  # dwell not over
-    intent = feed(g, "circle", 0.6, flying(), confidence=0.6)  # decayed, still decided
-    assert intent is not None and intent.action == "circle"
+def _at(behaviour: str, time: float, confidence: float = 0.95) -> Decision:
+    """A decision of ``behaviour`` at ``time`` on the frames' clock."""
+    others = {*BEHAVIOURS, NO_GESTURE} - {behaviour}
+    probabilities = {behaviour: confidence, **dict.fromkeys(others, (1 - confidence) / 5)}
+    return Decision(time, behaviour, behaviour, probabilities, time - 1.5, time, False)
+
+
+def test_nothing_is_carried_across_a_gap_in_the_decisions() -> None:
+    """A run's clock must not run on through a tracking gap: the first decision after a 3 s
+    gap may not act because the behaviour had been decided before it."""
+    g = SafetyGate(SafetySettings(gesture_control=True))
+    g.take_control("alice")
+    before = g.on_decision("alice", _at("hover", 0.0), 0.0, flying())
+    after = g.on_decision("alice", _at("hover", 3.0), 3.0, flying())
+    assert after is None
+    assert before is not None  # the stream had decided it: acted at once, not after the gap
