@@ -1,11 +1,11 @@
 """``python -m evaluation.mimes``: mimes recognised and false commands, by source and part.
 
-Producing decisions and scoring them are apart: :func:`offline_emissions` runs the offline
-stream (:func:`recogniser.streaming.run_stream`, the recogniser of
-:func:`service.library.train`) and turns its decisions into
-:class:`~evaluation.scoring.Emission` lists; :func:`evaluate` scores any producer's emissions
-with :func:`~evaluation.scoring.score_recording`, so the deployed service's intents can be
-scored by the same code.
+Producing decisions and scoring them are apart: by default the deployed path produces them
+(:func:`evaluation.service_path.service_producer`: frames encoded as a tracker sends them,
+through the service's hub and safety gate, the intents it gives); ``--path offline`` runs
+the offline stream instead (:func:`offline_emissions`, every change of decision to a
+behaviour). :func:`evaluate` scores any producer's emissions with
+:func:`~evaluation.scoring.score_recording`.
 
 Sources (parts and seeds fixed in :mod:`evaluation.splits`; ground truth in
 :mod:`evaluation.cases`)
@@ -18,9 +18,9 @@ Sources (parts and seeds fixed in :mod:`evaluation.splits`; ground truth in
 For every missed or wrong mime the details say which no-gesture reason the stream's windows
 gave most often, over the windows that see at least half a window of its stroke.
 
-Run ``python -m evaluation.mimes [--quick] [--json FILE]``; ``--quick`` takes 10 generator
-seeds a part and every fourth MSRC-12 file. Seeded throughout: the same command gives the
-same table.
+Run ``python -m evaluation.mimes [--quick] [--path service|offline] [--json FILE]``;
+``--quick`` takes 10 generator seeds a part and every fourth MSRC-12 file. Seeded throughout:
+the same command gives the same table.
 """
 
 from __future__ import annotations
@@ -305,8 +305,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="10 seeds a part, 1/4 of MSRC-12")
     parser.add_argument("--json", type=Path, help="also write every number to this file")
     parser.add_argument("--only", nargs="*", help="sources whose name contains one of these")
+    parser.add_argument(
+        "--path",
+        choices=("service", "offline"),
+        default="service",
+        help="through the service's hub and gate (default), or the offline stream",
+    )
     args = parser.parse_args(argv)
     from service.library import train
+
+    from .service_path import service_producer
 
     data = shared_data()
     if not data.is_dir():
@@ -316,7 +324,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         return 2
     model, config = train()
-    produce = offline_emissions(model, config)
+    if args.path == "service":
+        produce = service_producer(model, config)
+    else:
+        produce = offline_emissions(model, config)
     results = []
     for source in sources(data, args.quick):
         if args.only and not any(word.lower() in source.name.lower() for word in args.only):
@@ -324,8 +335,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         result = evaluate(source, produce)
         print(f"{source.name}, {source.part}: {result.seconds:.0f} s", file=sys.stderr, flush=True)
         results.append(result)
-    command = COMMAND + (" --quick" if args.quick else "")
-    print(f"`{command}` (recogniser: service.library.train(), default RecogniserConfig)\n")
+    command = COMMAND + (" --quick" if args.quick else "") + (
+        " --path offline" if args.path == "offline" else ""
+    )
+    how = (
+        "through the service's hub and safety gate (default settings, the stand-in drone)"
+        if args.path == "service"
+        else "the offline stream"
+    )
+    print(f"`{command}` (recogniser: service.library.train(), default RecogniserConfig; {how})\n")
     print(table(results))
     print()
     print(details(results))

@@ -106,8 +106,14 @@ class Session:
 class _Timeline:
     """The session being built on the DT grid: both hands (body frame), hips and yaw."""
 
-    def __init__(self, person: Person, rng: np.random.Generator):
+    def __init__(
+        self,
+        person: Person,
+        rng: np.random.Generator,
+        ranges: strokes.StrokeRanges = strokes.DEFAULT_RANGES,
+    ):
         self.person, self.body, self.rng = person, person.body, rng
+        self.ranges = ranges
         self.left: list[np.ndarray] = []
         self.right: list[np.ndarray] = []
         self.root: list[np.ndarray] = []
@@ -180,7 +186,7 @@ class _Timeline:
 
     def mime(self, behaviour: str) -> None:
         rng, body, side = self.rng, self.body, self.person.side
-        stroke = strokes.DRAW[behaviour](body, side, rng)
+        stroke = strokes.DRAW[behaviour](body, side, rng, self.ranges)
         other = _other(side)
         other_at = body.rest_hand(other)
         if rng.random() < 0.15:  # the other hand on the hip
@@ -271,6 +277,7 @@ def mime_session(
     n_mimes: int = 5,
     tracker: TrackerModel | None = None,
     everyday_motion: bool = True,
+    ranges: strokes.StrokeRanges = strokes.DEFAULT_RANGES,
 ) -> Session:
     """A person miming ``n_mimes`` behaviours (each of the five in turn, in a drawn order),
     with everyday motion between and around them when ``everyday_motion``.
@@ -285,11 +292,14 @@ def mime_session(
         Replace the drawn tracker (:data:`IDEAL_TRACKER` to see the motion itself).
     everyday_motion : bool
         Walk up, and act (scratch, wave, point...) between mimes, half the time each.
+    ranges : StrokeRanges
+        Stroke sizes and places (:data:`evaluation.strokes.DEFAULT_RANGES`, the
+        evaluation's; :data:`~evaluation.strokes.WIDE` only to fit the rejection on).
     """
     rng = np.random.default_rng([int(seed), _MIME_KIND])
     person = Person.draw(rng)
     drawn_tracker = TrackerModel.draw(rng)
-    timeline = _Timeline(person, rng)
+    timeline = _Timeline(person, rng, ranges)
     order = [str(b) for b in rng.permutation(BEHAVIOURS)]
     if everyday_motion and rng.random() < 0.5:
         _walk_up(timeline)

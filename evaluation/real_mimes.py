@@ -1,13 +1,16 @@
 """``python -m evaluation.real_mimes``: what the real mimes look like, per take and part.
 
 For each MSR Action3D a09 circle and the LabanotationSuite come-here: the stroke (as
-:func:`evaluation.cases.stroke_of` finds it), the fraction of the stroke and of a 1.5 s
-window in which the moving hand is raised 5 cm above the torso (the stream's gesture-space
-test, ``RecogniserConfig.raise_height``), its peak speed measured as the stream measures it
-(displacement over 0.2 s), its extent along the body's axes (lateral, up, forward: the
-shoulder line fixes them) and the plane it moves in (the body axis of least extent).
+:func:`evaluation.cases.stroke_of` finds it), the fraction of the stroke in which the moving
+hand is *active* (raised to ``RecogniserConfig.active_elevation`` arm lengths from its
+shoulder, the stream's test, :mod:`recogniser.body_frame`) and the longest such stretch, its
+peak speed measured as the stream measures it (:func:`recogniser.window_features.pace`:
+displacement over 0.1 s on the path resampled every 0.05 s), its extent along the body's
+axes (lateral, up, forward: the shoulder line fixes them) and the plane it moves in (the
+body axis of least extent).
 
-These describe data; a limit chosen from them must come from the tuning part only.
+These describe data; a limit chosen from them must come from the tuning part only:
+``RecogniserConfig.max_speed`` is 1.2 times the fastest tuning take here.
 """
 
 from __future__ import annotations
@@ -19,9 +22,12 @@ from pathlib import Path
 
 import numpy as np
 
-from recogniser.normalise import body_yaw, rotate_about_vertical
+from recogniser.body_frame import body_frame
+from recogniser.joints import HANDS
 from recogniser.pipeline import RecogniserConfig
+from recogniser.resample import resample
 from recogniser.track import JointTrack
+from recogniser.window_features import SAMPLE_DT, pace
 from tracker.importers import CIRCLE_ACTION, load_kinect2, load_msr_action3d
 
 from .cases import COMEHERE, LABANOTATION, stroke_of
@@ -46,16 +52,14 @@ class RealMime:
 
 def describe(name: str, part: str, track: JointTrack, config: RecogniserConfig) -> RealMime:
     hand, start, end = stroke_of(track)
-    relative = track.joint(hand) - track.joint("torso")
-    yaw = body_yaw(track.joint("shoulder_left"), track.joint("shoulder_right"))
+    frame = body_frame(track.positions, track.joint_names, HANDS, config.min_coverage)
+    moving = frame.hands[hand]
     # Body axes: x along the shoulders, y up, z forward (as the stream normalises).
-    body = rotate_about_vertical(relative, yaw)
+    body = moving.path
     inside = (track.times >= start) & (track.times <= end)
-    raised = body[:, 1] >= config.raise_height
-    lag = max(1, round(config.speed_baseline * track.frame_rate))
-    step = np.linalg.norm(body[lag:] - body[:-lag], axis=1) / (
-        track.times[lag:] - track.times[:-lag]
-    )
+    raised = moving.tracked & (moving.elevation >= config.active_elevation)
+    n = int(round((track.times[-1] - track.times[0]) / SAMPLE_DT)) + 1
+    even = resample(track.times, body, n)
     extent = np.ptp(body[inside], axis=0)
     return RealMime(
         name=name,
@@ -63,7 +67,7 @@ def describe(name: str, part: str, track: JointTrack, config: RecogniserConfig) 
         stroke=end - start,
         raised_in_stroke=float(raised[inside].mean()),
         longest_raised=_longest_run(track.times, raised),
-        peak_speed=float(step.max()),
+        peak_speed=pace(even, (track.times[-1] - track.times[0]) / (n - 1)).peak_speed,
         extent=(float(extent[0]), float(extent[1]), float(extent[2])),
         plane=PLANE_OF_LEAST_AXIS[int(np.argmin(extent))],
     )
@@ -96,8 +100,8 @@ def real_mimes(data: Path, config: RecogniserConfig) -> list[RealMime]:
 
 def table(rows: Sequence[RealMime]) -> str:
     lines = [
-        "| take | part | stroke (s) | raised in stroke | longest raised (s) "
-        "| peak speed over 0.2 s (m/s) | extent lateral/up/forward (m) | plane |",
+        "| take | part | stroke (s) | active in stroke | longest active (s) "
+        "| peak speed over 0.1 s (m/s) | extent lateral/up/forward (m) | plane |",
         "|" + "---|" * 8,
     ]
     for r in rows:

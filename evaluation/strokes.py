@@ -47,6 +47,24 @@ SUMMON_ENDS = ("front", "beside", "behind")
 
 
 @dataclass(frozen=True)
+class StrokeRanges:
+    """The size and place ranges strokes are drawn from (the defaults are the evaluation's:
+    the module docstring). :data:`WIDE` is a wider variant that the learnt rejection is also
+    fitted on (never the evaluation): the real tuning circles were drawn bigger, higher and
+    further out than these defaults (``python -m evaluation.real_mimes``)."""
+
+    amplitude: tuple[float, float] = AMPLITUDE
+    height: tuple[float, float] = (0.0, 0.35)
+    """The centre's height above the torso joint, in metres for a 1.75 m adult."""
+    reach: tuple[float, float] = (0.35, 0.65)
+    """The centre's distance in front, as a fraction of the arm's reach."""
+
+
+DEFAULT_RANGES = StrokeRanges()
+WIDE = StrokeRanges(amplitude=(0.10, 0.90), height=(0.0, 0.60), reach=(0.35, 0.85))
+
+
+@dataclass(frozen=True)
 class Stroke:
     """One drawn stroke: the hand's path ``(n, 3)`` in the body frame and how it was drawn."""
 
@@ -59,19 +77,23 @@ class Stroke:
         return (len(self.path) - 1) * DT
 
 
-def amplitude(body: Body, rng: np.random.Generator) -> float:
+def amplitude(
+    body: Body, rng: np.random.Generator, ranges: StrokeRanges = DEFAULT_RANGES
+) -> float:
     """A stroke's size: 0.1-0.6 m, the top scaled down for people under 1.75 m."""
-    low, high = AMPLITUDE
+    low, high = ranges.amplitude
     return float(rng.uniform(low, max(low, high * min(1.0, body.scale))))
 
 
-def centre(body: Body, side: str, rng: np.random.Generator) -> np.ndarray:
+def centre(
+    body: Body, side: str, rng: np.random.Generator, ranges: StrokeRanges = DEFAULT_RANGES
+) -> np.ndarray:
     """Where a stroke happens: in front of the chest, on the miming hand's side."""
     return np.array(
         [
             SIDES[side] * rng.uniform(0.0, 1.3) * body.shoulder_half,
-            body.torso_rise + rng.uniform(0.0, 0.35) * body.scale,
-            rng.uniform(0.35, 0.65) * body.reach,
+            body.torso_rise + rng.uniform(*ranges.height) * body.scale,
+            rng.uniform(*ranges.reach) * body.reach,
         ]
     )
 
@@ -80,12 +102,14 @@ def _duration(rng: np.random.Generator, low: float = STROKE_SECONDS[0]) -> float
     return float(rng.uniform(low, STROKE_SECONDS[1]))
 
 
-def _vertical(body: Body, side: str, rng: np.random.Generator, sign: float) -> Stroke:
+def _vertical(
+    body: Body, side: str, rng: np.random.Generator, sign: float, ranges: StrokeRanges
+) -> Stroke:
     """A rise (``sign`` +1, take-off) or a sink (-1, land)."""
-    size = amplitude(body, rng)
+    size = amplitude(body, rng, ranges)
     seconds = _duration(rng)
     n = samples(seconds)
-    start = centre(body, side, rng)
+    start = centre(body, side, rng, ranges)
     if sign > 0:
         start[1] = body.torso_rise + rng.uniform(-0.10, 0.20) * body.scale
     else:
@@ -107,21 +131,27 @@ def _vertical(body: Body, side: str, rng: np.random.Generator, sign: float) -> S
     )
 
 
-def take_off(body: Body, side: str, rng: np.random.Generator) -> Stroke:
-    return _vertical(body, side, rng, +1.0)
+def take_off(
+    body: Body, side: str, rng: np.random.Generator, ranges: StrokeRanges = DEFAULT_RANGES
+) -> Stroke:
+    return _vertical(body, side, rng, +1.0, ranges)
 
 
-def land(body: Body, side: str, rng: np.random.Generator) -> Stroke:
-    return _vertical(body, side, rng, -1.0)
+def land(
+    body: Body, side: str, rng: np.random.Generator, ranges: StrokeRanges = DEFAULT_RANGES
+) -> Stroke:
+    return _vertical(body, side, rng, -1.0, ranges)
 
 
-def hover(body: Body, side: str, rng: np.random.Generator) -> Stroke:
+def hover(
+    body: Body, side: str, rng: np.random.Generator, ranges: StrokeRanges = DEFAULT_RANGES
+) -> Stroke:
     seconds = float(rng.uniform(*HOVER_SECONDS))
     n = samples(seconds)
     drift = unit(rng.normal(size=3)) * rng.uniform(0.0, 0.04)
     s = smoothstep(np.linspace(0.0, 1.0, n))[:, None]
     shake = rng.uniform(0.001, 0.004)
-    path = centre(body, side, rng) + s * drift + tremor(n, shake, rng)
+    path = centre(body, side, rng, ranges) + s * drift + tremor(n, shake, rng)
     return Stroke(
         HOVER,
         path,
@@ -129,17 +159,19 @@ def hover(body: Body, side: str, rng: np.random.Generator) -> Stroke:
     )
 
 
-def summon(body: Body, side: str, rng: np.random.Generator) -> Stroke:
+def summon(
+    body: Body, side: str, rng: np.random.Generator, ranges: StrokeRanges = DEFAULT_RANGES
+) -> Stroke:
     if rng.random() < 0.6:
-        return _pull(body, side, rng)
-    return _beckon(body, side, rng)
+        return _pull(body, side, rng, ranges)
+    return _beckon(body, side, rng, ranges)
 
 
-def _pull(body: Body, side: str, rng: np.random.Generator) -> Stroke:
+def _pull(body: Body, side: str, rng: np.random.Generator, ranges: StrokeRanges) -> Stroke:
     """One pull towards the body, ending in front of, beside or behind the torso plane."""
     end_kind = str(rng.choice(SUMMON_ENDS))
-    size = amplitude(body, rng)
-    start = centre(body, side, rng)
+    size = amplitude(body, rng, ranges)
+    start = centre(body, side, rng, ranges)
     end = start.copy()
     outside = SIDES[side] * (body.shoulder_half + rng.uniform(0.05, 0.20) * body.scale)
     if end_kind == "front":
@@ -175,14 +207,14 @@ def _pull(body: Body, side: str, rng: np.random.Generator) -> Stroke:
     )
 
 
-def _beckon(body: Body, side: str, rng: np.random.Generator) -> Stroke:
+def _beckon(body: Body, side: str, rng: np.random.Generator, ranges: StrokeRanges) -> Stroke:
     """Repeated pulls (the beckoning "come here"), ending with a pull."""
     pulls = int(rng.integers(2, 5))
     period = float(rng.uniform(0.4, 0.9))
     seconds = float(np.clip((pulls - 0.5) * period, STROKE_SECONDS[0], STROKE_SECONDS[1]))
     n = samples(seconds)
     t = np.linspace(0.0, seconds, n)
-    far = centre(body, side, rng)
+    far = centre(body, side, rng, ranges)
     far[2] = rng.uniform(0.35, 0.60) * body.reach
     depth = rng.uniform(0.08, 0.25) * min(1.0, body.scale)
     curl = rng.uniform(0.0, 0.05)
@@ -223,13 +255,15 @@ def _plane(kind: str, rng: np.random.Generator) -> np.ndarray:
     )
 
 
-def circle(body: Body, side: str, rng: np.random.Generator) -> Stroke:
+def circle(
+    body: Body, side: str, rng: np.random.Generator, ranges: StrokeRanges = DEFAULT_RANGES
+) -> Stroke:
     kind = str(rng.choice(PLANES, p=[0.35, 0.35, 0.10, 0.20]))
     normal = _plane(kind, rng)
     turns = float(rng.uniform(*CIRCLE_TURNS))
     sense = float(rng.choice([-1.0, 1.0]))
     seconds = float(rng.uniform(max(STROKE_SECONDS[0], 0.45 * turns), STROKE_SECONDS[1]))
-    radius = amplitude(body, rng) / 2.0
+    radius = amplitude(body, rng, ranges) / 2.0
     aspect = rng.uniform(0.75, 1.0)
     n = samples(seconds)
     # An orthonormal basis (first, second) of the plane with first x second = normal, so a
@@ -239,7 +273,7 @@ def circle(body: Body, side: str, rng: np.random.Generator) -> Stroke:
     angle = rng.uniform(0, 2 * np.pi) + sense * 2 * np.pi * turns * progress(n, rng)
     wander = 1.0 + 0.1 * np.sin(2 * np.pi * rng.uniform(0.2, 1.0) * np.linspace(0, 1, n))
     r = radius * wander[:, None]
-    middle = centre(body, side, rng)
+    middle = centre(body, side, rng, ranges)
     path = middle + r * (np.cos(angle)[:, None] * first + aspect * np.sin(angle)[:, None] * second)
     return Stroke(
         CIRCLE,
@@ -256,7 +290,7 @@ def circle(body: Body, side: str, rng: np.random.Generator) -> Stroke:
     )
 
 
-DRAW: dict[str, Callable[[Body, str, np.random.Generator], Stroke]] = {
+DRAW: dict[str, Callable[..., Stroke]] = {
     TAKE_OFF: take_off,
     LAND: land,
     HOVER: hover,

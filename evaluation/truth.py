@@ -50,6 +50,11 @@ class MimeTruth:
             )
         object.__setattr__(self, "detail", MappingProxyType(dict(self.detail)))
 
+    def __reduce__(self):
+        # A read-only mapping does not pickle; the recorded windows are cached as pickles.
+        fields = (self.behaviour, self.start, self.end, self.episode_start, self.episode_end)
+        return (type(self), (*fields, self.hand, dict(self.detail)))
+
 
 @dataclass(frozen=True)
 class NonMimeSpan:
