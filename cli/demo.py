@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import json
 import secrets
 import threading
@@ -40,6 +41,7 @@ USER = "demo"
 # position was used.
 USER_POSITION_NED = (8.0, 0.0, 0.0)
 SUMMON_REACHED_M = 3.0  # the service stops 2 m short of the user; allow 1 m for the flight
+PAUSE_S = (6.0, 8.0)  # rest between mimes (s)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -49,6 +51,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--mimes", default="take_off,hover,circle,summon,land", help="comma-separated mimes"
     )
     parser.add_argument("--out", default="out/demo", help="folder for the flight plot")
+    parser.add_argument(
+        "--vehicle",
+        help="MAVSDK URL of an external autopilot to fly instead of the built-in simulator "
+        "(e.g. udpin://0.0.0.0:14540 for PX4 SITL on this machine)",
+    )
 
 
 @dataclass
@@ -97,16 +104,25 @@ async def _demo(mimes: tuple[str, ...], args: argparse.Namespace) -> int:
     from sim.testing import free_udp_port
 
     model, config = train(args.library)
-    track, segments = scripted_session(mimes, random_state=args.seed)
+    # The person waits for the drone between mimes, as someone watching it would: PX4 takes
+    # 7-12 s to take off and 8-10 s to fly a summon (docs/sim.md).
+    track, segments = scripted_session(mimes, idle=PAUSE_S, random_state=args.seed)
     token = secrets.token_urlsafe(16)
     endpoint = loopback_endpoint()
     log = DemoLog()
     print(f"recogniser: trained on the {args.library} library ({', '.join(model.classes)})")
-    with running(SimSettings(base_port=free_udp_port(), speed=1.0, seed=args.seed)) as sim:
+    with contextlib.ExitStack() as stack:
+        if args.vehicle:
+            vehicle = args.vehicle
+        else:
+            sim = stack.enter_context(
+                running(SimSettings(base_port=free_udp_port(), speed=1.0, seed=args.seed))
+            )
+            vehicle = sim.connection_urls[0]
         settings = ServiceSettings(
             port=0,
             token=token,
-            drone_url=sim.connection_urls[0],
+            drone_url=vehicle,
             zenoh_listen=[endpoint],
             gesture_control=True,
         )
@@ -114,7 +130,10 @@ async def _demo(mimes: tuple[str, ...], args: argparse.Namespace) -> int:
             print(f"service: REST {url}/docs, Zenoh {endpoint}, vehicle {settings.drone_url}")
             assert service.drone is not None
             if not await service.drone.wait_connected(30.0):
-                print("demo FAILED: the simulated vehicle never connected")
+                print(f"demo FAILED: no vehicle connected on {vehicle}")
+                return 1
+            if not await _wait_ready(service.drone, 30.0):
+                print("demo FAILED: the vehicle never became ready to arm")
                 return 1
             async with httpx.AsyncClient(base_url=url) as client:
                 reply = await client.post(
@@ -166,9 +185,20 @@ async def _follow(service, events: asyncio.Queue, publisher: threading.Thread, t
 
 def _sample(service, now: float, log: DemoLog) -> None:
     state = service.drone.state
-    if state.position_ned is not None:
-        north, east, down = state.position_ned
+    if state.field_ned is not None:
+        north, east, down = state.field_ned
         log.track.append((now, north, east, -down))
+
+
+async def _wait_ready(drone, timeout: float) -> bool:
+    """Healthy (armable) and placed in the field frame."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        state = drone.state
+        if state.health_ok and state.field_ned is not None:
+            return True
+        await asyncio.sleep(0.1)
+    return False
 
 
 async def _wait_landed(service, t0: float, log: DemoLog, timeout: float) -> bool:

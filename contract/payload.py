@@ -15,9 +15,11 @@ negligible next to the recogniser. ``v`` makes a later binary version possible.
   the canonical frame, or ``null`` when the joint is not tracked. Joints left out are not
   tracked either. Non-finite numbers are treated as untracked.
 * ``user_ned`` (optional): where the person stands, ``[north, east, down]`` metres from the
-  drone's home, for trackers that know their camera's pose in that frame (a surveyed camera,
-  a GNSS tag). A summon flies towards it instead of the configured position. Left out or
-  ``null``: unknown. It must be three finite numbers: a bad one is an error, not a guess.
+  field origin (the service's fixed reference: by default where the vehicle stood when the
+  service first heard it, not its home, which moves at every arming), for trackers that
+  know their camera's pose in that frame (a surveyed camera, a GNSS tag). A summon flies
+  towards it instead of the configured position. Left out or ``null``: unknown. It must be
+  three finite numbers: a bad one is an error, not a guess.
 
 :func:`decode_frame` raises :class:`PayloadError` (with the reason) for anything else.
 """

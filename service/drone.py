@@ -1,27 +1,29 @@
-"""The drone adapter: the one place that owns the ``mavsdk`` link (style rule 4).
+"""The drone adapter: intents in, the vehicle flown through MAVSDK (style rule 4).
 
-The rest of the service speaks in :class:`Intent` s (take off, land, hover, summon, circle,
-stop) and reads a :class:`DroneState`; this module turns intents into MAVSDK calls and
-telemetry into state. The model:
+The rest of the service speaks in :class:`~service.types.Intent` s (take off, land, hover,
+summon, circle, stop) and reads a :class:`~service.types.DroneState`; this module carries
+intents out. The MAVSDK plumbing (connection, telemetry, one call at a time) is
+:class:`service.vehicle_link.VehicleLink`. The model:
 
-* **One worker, newest intent wins.** :meth:`Drone.request` never blocks. One worker task
-  carries out intents one at a time; an intent still waiting when a newer one arrives is
-  dropped and recorded ``"superseded"``. A ``"stop"`` preempts: it cancels the running action
-  (recorded ``"superseded"``) and the vehicle is told to hold at once.
-* **Actions finish in telemetry, not at the acknowledgement.** ``take_off`` is done at the
-  take-off height, ``summon`` when the vehicle has stopped near the target, ``land`` when it
-  is on the ground and disarmed, ``circle`` once the orbit has begun, ``hover`` / ``stop``
-  once Hold is accepted.
+* **One worker, an order by safety.** :meth:`Drone.request` never blocks. One intent runs at
+  a time and at most one waits; :mod:`service.intent_order` decides where a new one goes
+  (a land is never cancelled by a hover or a stop; a stop or a hover halts a summon at
+  once). A displaced or dropped intent is recorded ``"superseded..."``.
+* **Stopping works on PX4.** A hover or a stop brakes with a reposition to where the vehicle
+  will come to rest (PX4 ignores Hold while it already is in Hold, and a goto runs inside
+  Hold), confirmed in telemetry: done when the speed is under ``settled_speed_m_s``,
+  re-sent from the new position every ``stop_confirm_s`` until it is.
+* **Targets in the field frame.** A summon's target and the user's position are metres from
+  the field origin (:mod:`service.frames`), converted to WGS84 with it; the summon is
+  refused if its straight path would pass nearer the user than ``user_clearance_m``.
+* **Actions finish in telemetry, not at the acknowledgement.** ``take_off`` at the height,
+  ``summon`` stopped near the target, ``land`` on the ground and disarmed, ``circle`` once
+  the orbit shows, ``hover`` / ``stop`` at standstill.
 * **Nothing escapes the worker.** MAVSDK errors, timeouts and a dropped link become a
-  ``"failed: <why>"`` record; refusals the adapter can tell in advance (summon on the ground)
-  are ``"refused: <why>"``.
-* **The link heals itself.** MAVSDK keeps listening on the URL; when the vehicle's heartbeats
-  stop (MAVSDK notices ~3 s later) ``state.connected`` turns False, and True again when the
-  same system is heard again.
-
-The MAVSDK plumbing (connection, telemetry, calls one at a time) is
-:class:`service.vehicle_link.VehicleLink`; a stop's Hold always goes out after the command in
-flight and never before it.
+  ``"failed: <why>"`` record; refusals the adapter can tell in advance are
+  ``"refused: <why>"``.
+* **A lost link.** Intents that move the vehicle fail at once (no stale command flies when
+  the link returns). Land, stop and hover wait for the link and go out when it is back.
 
 >>> drone = Drone("udpin://0.0.0.0:14540")  # doctest: +SKIP
 >>> await drone.start(); await drone.wait_connected(10)  # doctest: +SKIP
@@ -40,11 +42,19 @@ from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
-from .geodesy import global_to_ned, ned_to_global
+from .frames import FieldFrame, Geo, Ned
+from .intent_order import admit
 from .types import Action, CommandRecord, DroneState, Intent
 from .vehicle_link import LinkError, VehicleLink
 
 log = logging.getLogger(__name__)
+
+# Where a braking vehicle comes to rest: it flies on for the command's latency, then slows at
+# a steady rate. PX4 SITL, stopped from 3.7 m/s, came to rest 4.5 m on (docs/sim.md).
+BRAKE_LATENCY_S = 0.5
+BRAKE_DECELERATION = 2.5  # m/s^2
+STOP_NEAR_M = 2.0  # a stop is done when slow and this near where it was aimed
+_WAIT_FOR_LINK = (Action.LAND, Action.STOP, Action.HOVER)  # they wait for a lost link
 
 
 @dataclass(frozen=True)
@@ -62,9 +72,17 @@ class DroneSettings:
     arrive_tolerance_m : float
         Summon is done within this distance of the target...
     settled_speed_m_s : float
-        ...moving slower than this.
+        ...moving slower than this; a stop or hover is done below this speed.
+    stop_confirm_s : float
+        How long a stop's reposition may take to bring the vehicle to rest before it is sent
+        again from where the vehicle is then (measured: ``docs/sim.md``).
+    user_clearance_m : float
+        The closest a summon's straight path may pass the user.
     height_tolerance_m : float
         Take-off is done within this of the height.
+    field_origin : tuple of float, optional
+        Latitude, longitude, altitude AMSL of the field frame's origin; default: the first
+        home position the vehicle reports.
     history : int
         Command records kept.
     """
@@ -76,7 +94,10 @@ class DroneSettings:
     action_timeout_s: float = 60.0
     arrive_tolerance_m: float = 0.5
     settled_speed_m_s: float = 0.3
+    stop_confirm_s: float = 6.0
+    user_clearance_m: float = 1.5
     height_tolerance_m: float = 0.3
+    field_origin: Geo | None = None
     history: int = 200
 
     def __post_init__(self) -> None:
@@ -88,11 +109,15 @@ class DroneSettings:
             "action_timeout_s",
             "arrive_tolerance_m",
             "settled_speed_m_s",
+            "stop_confirm_s",
+            "user_clearance_m",
             "height_tolerance_m",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"DroneSettings.{name} must be a positive number, got {value}")
+        if self.field_origin is not None:
+            FieldFrame(tuple(self.field_origin))  # type: ignore[arg-type]  # raises if bad
         if self.history < 1:
             raise ValueError(f"DroneSettings.history must be >= 1, got {self.history}")
 
@@ -105,25 +130,40 @@ class _Refused(Exception):
     """An action that makes no sense in the vehicle's state: ``"refused: <message>"``."""
 
 
+@dataclass
+class _Request:
+    intent: Intent
+    requested: float  # wall time (time.time)
+
+
+def path_clearance(start: Ned, end: Ned, point: Ned) -> float:
+    """Horizontal distance from ``point`` to the segment ``start`` -> ``end`` (metres).
+
+    >>> path_clearance((10.0, 0.0, -3.0), (-10.0, 0.0, -3.0), (0.0, 1.0, 0.0))
+    1.0
+    """
+    sn, se = start[0], start[1]
+    dn, de = end[0] - sn, end[1] - se
+    length2 = dn * dn + de * de
+    along = (point[0] - sn) * dn + (point[1] - se) * de
+    s = 0.0 if length2 == 0 else max(0.0, min(1.0, along / length2))
+    return math.hypot(point[0] - (sn + s * dn), point[1] - (se + s * de))
+
+
 class Drone:
-    """One vehicle over MAVSDK, driven by :class:`Intent` s.
+    """One vehicle over MAVSDK, driven by :class:`~service.types.Intent` s.
 
     Parameters
     ----------
     url : str
         MAVSDK connection URL, e.g. ``"udpin://0.0.0.0:14540"``.
     settings : DroneSettings, optional
-
-    Attributes
-    ----------
-    url : str
-    settings : DroneSettings
     """
 
     def __init__(self, url: str, settings: DroneSettings | None = None):
         self.url = url
         self.settings = settings if settings is not None else DroneSettings()
-        self._link = VehicleLink(url, self.settings.command_timeout_s)
+        self._link = VehicleLink(url, self.settings.command_timeout_s, self.settings.field_origin)
         self._state = self._link.state
         self._records: deque[CommandRecord] = deque(maxlen=self.settings.history)
         self._started = False
@@ -131,8 +171,8 @@ class Drone:
         self._loop_thread: int | None = None
         self._tasks: list[asyncio.Task] = []
         self._wake: asyncio.Event | None = None
-        self._pending_stop: tuple[Intent, float] | None = None
-        self._pending: tuple[Intent, float] | None = None
+        self._waiting: _Request | None = None
+        self._running: _Request | None = None
         self._current: asyncio.Task | None = None
         self._closed = False
 
@@ -142,6 +182,11 @@ class Drone:
     def state(self) -> DroneState:
         """A snapshot of the vehicle's state (a copy: it does not change under you)."""
         return replace(self._state)
+
+    @property
+    def field(self) -> FieldFrame | None:
+        """The field frame, once its origin is known."""
+        return self._link.field
 
     @property
     def commands(self) -> list[CommandRecord]:
@@ -166,7 +211,7 @@ class Drone:
         self._wake = asyncio.Event()
         await self._link.start()
         self._tasks.append(asyncio.create_task(self._worker(), name="drone-worker"))
-        if self._pending_stop is not None or self._pending is not None:
+        if self._waiting is not None:
             self._wake.set()
 
     async def close(self) -> None:
@@ -174,10 +219,9 @@ class Drone:
         if self._closed:
             return
         self._closed = True
-        for pending in (self._pending_stop, self._pending):
-            if pending is not None:
-                self._record(pending[0], pending[1], "failed: the drone adapter closed", 0.0)
-        self._pending_stop = self._pending = None
+        if self._waiting is not None:
+            self._record(self._waiting, "failed: the drone adapter closed", 0.0)
+            self._waiting = None
         if self._current is not None:
             self._current.cancel()
         for task in self._tasks:
@@ -204,9 +248,8 @@ class Drone:
     def request(self, intent: Intent) -> None:
         """Ask for ``intent``; never blocks, never raises for the vehicle's sake.
 
-        Newest wins: an intent not yet started is replaced (recorded ``"superseded"``). A
-        ``"stop"`` also cancels the running action and runs next. Safe to call from another
-        thread (it hops onto the event loop).
+        Where it goes is :func:`service.intent_order.admit`'s decision. Safe to call from
+        another thread (it hops onto the event loop).
         """
         if not isinstance(intent, Intent):
             raise TypeError(f"request() takes an Intent, got {type(intent).__name__}")
@@ -214,22 +257,21 @@ class Drone:
         if loop is not None and threading.get_ident() != self._loop_thread:
             loop.call_soon_threadsafe(self.request, intent)
             return
+        new = _Request(intent, time.time())
         if self._closed:
-            self._record(intent, time.time(), "failed: the drone adapter is closed", 0.0)
+            self._record(new, "failed: the drone adapter is closed", 0.0)
             return
-        now = time.time()
-        if intent.action == Action.STOP:
-            for pending in (self._pending_stop, self._pending):
-                if pending is not None:
-                    self._supersede(pending)
-            self._pending = None
-            self._pending_stop = (intent, now)
-            if self._current is not None and not self._current.done():
-                self._current.cancel()
-        else:
-            if self._pending is not None:
-                self._supersede(self._pending)
-            self._pending = (intent, now)
+        running = self._running.intent if self._running is not None else None
+        waiting = self._waiting.intent if self._waiting is not None else None
+        admission = admit(intent, running, waiting)
+        if admission.dropped:
+            self._record(new, admission.dropped, 0.0)
+            return
+        if self._waiting is not None:
+            self._supersede(self._waiting, f"superseded by {intent.action.value}")
+        self._waiting = new
+        if admission.preempt and self._current is not None and not self._current.done():
+            self._current.cancel()
         if self._wake is not None:
             self._wake.set()
 
@@ -240,30 +282,28 @@ class Drone:
         while True:
             await self._wake.wait()
             self._wake.clear()
-            while True:
-                if self._pending_stop is not None:
-                    (intent, _), self._pending_stop = self._pending_stop, None
-                elif self._pending is not None:
-                    (intent, _), self._pending = self._pending, None
-                else:
-                    break
-                await self._run(intent)
+            while self._waiting is not None:
+                request, self._waiting = self._waiting, None
+                await self._run(request)
 
-    async def _run(self, intent: Intent) -> None:
-        started, t0 = time.time(), time.monotonic()
+    async def _run(self, request: _Request) -> None:
+        intent = request.intent
+        t0 = time.monotonic()
+        request.requested = time.time()
         task = asyncio.create_task(self._execute(intent), name=f"drone-{intent.action}")
-        self._current = task
+        self._current, self._running = task, request
         try:
             await asyncio.wait({task})
         except asyncio.CancelledError:  # the adapter is closing
             task.cancel()
             await asyncio.gather(task, return_exceptions=True)
-            self._record(intent, started, "failed: the drone adapter closed", 0.0)
+            self._record(request, "failed: the drone adapter closed", 0.0)
             raise
         finally:
-            self._current = None
+            self._current = self._running = None
         if task.cancelled():
-            result = "superseded"
+            waiting = self._waiting.intent.action.value if self._waiting is not None else "?"
+            result = f"superseded by {waiting}"
         else:
             error = task.exception()
             if error is None:
@@ -276,26 +316,29 @@ class Drone:
                 log.error("drone: %s raised", intent.action, exc_info=error)
                 result = f"failed: {type(error).__name__}: {error}"
         duration = time.monotonic() - t0
-        self._record(intent, started, result, duration)
+        self._record(request, result, duration)
         log.info("drone: %s from %s -> %s (%.2f s)", intent.action, intent.source, result, duration)
 
-    def _supersede(self, pending: tuple[Intent, float]) -> None:
-        intent, requested = pending
-        self._record(intent, requested, "superseded", time.time() - requested)
+    def _supersede(self, request: _Request, why: str) -> None:
+        self._record(request, why, time.time() - request.requested)
 
-    def _record(self, intent: Intent, started: float, result: str, duration: float) -> None:
-        self._records.append(CommandRecord(started, intent, result, duration))
+    def _record(self, request: _Request, result: str, duration: float) -> None:
+        self._records.append(CommandRecord(request.requested, request.intent, result, duration))
 
     async def _execute(self, intent: Intent) -> None:
         if not self._link.ready:
-            raise _Failed("not connected to the vehicle")
+            if intent.action not in _WAIT_FOR_LINK:
+                raise _Failed("not connected to the vehicle")
+            log.warning("drone: %s waits for the vehicle link", intent.action)
+            while not self._link.ready:  # a stop or a land is never lost to a dropped link
+                await asyncio.sleep(0.1)
         action = {
             Action.TAKE_OFF: self._take_off,
             Action.LAND: self._land,
-            Action.HOVER: self._hover,
+            Action.HOVER: self._brake,
+            Action.STOP: self._brake,
             Action.SUMMON: self._summon,
             Action.CIRCLE: self._circle,
-            Action.STOP: self._hover,
         }[intent.action]
         await action(intent)
 
@@ -314,11 +357,12 @@ class Drone:
         tolerance, settled = self.settings.height_tolerance_m, self.settings.settled_speed_m_s
 
         def reached(s: DroneState) -> bool:  # at the height and no longer climbing
+            velocity = self._link.velocity_ned
             return (
                 s.relative_altitude_m is not None
                 and abs(s.relative_altitude_m - height) < tolerance
-                and self._link.velocity_ned is not None
-                and abs(self._link.velocity_ned[2]) < settled
+                and velocity is not None
+                and abs(velocity[2]) < settled
             )
 
         await self._wait_until(reached, f"the take-off height {height:.1f} m")
@@ -331,30 +375,61 @@ class Drone:
             lambda s: not s.in_air and not s.armed, "touchdown and disarm after landing"
         )
 
-    async def _hover(self, intent: Intent) -> None:
-        await self._call("hold", lambda a: a.hold())
+    async def _brake(self, intent: Intent) -> None:
+        """Stop and hold: a reposition to where the vehicle comes to rest, until it has.
+
+        PX4 ignores a switch to Hold while in Hold, and a goto runs inside Hold, so Hold
+        alone does not stop a summon; a reposition does, on PX4 and on the simulator. Done
+        when the vehicle is under ``settled_speed_m_s`` near where it was aimed; sent again
+        from where the vehicle is if that has not happened within ``stop_confirm_s``.
+        """
+        if not self._state.in_air:
+            return  # on the ground nothing moves
+        if self._state.flight_mode == "LAND":
+            return  # landing is already the safest way to stop
+        bound = self.settings.stop_confirm_s
+        attempt = 0
+        while True:
+            attempt += 1
+            try:
+                rest = self._rest_point()
+                await self._reposition(rest)
+                await self._link.wait_until(self._at_rest_near(rest), "standstill", bound)
+                return
+            except LinkError as error:
+                if not self._state.connected:
+                    raise _Failed(str(error)) from None
+                log.warning("drone: still moving after stop attempt %d; sending it again", attempt)
 
     async def _summon(self, intent: Intent) -> None:
-        if intent.target_ned is None:
+        target = intent.target_ned
+        if target is None:
             raise _Refused("summon needs a target (target_ned)")
-        if not all(math.isfinite(c) for c in intent.target_ned):
-            raise _Refused(f"summon target {intent.target_ned} is not finite")
+        if not all(math.isfinite(c) for c in target):
+            raise _Refused(f"summon target {target} is not finite")
         if not self._state.in_air:
             raise _Refused("not in the air")
-        home = self._state.home
-        if home is None:
-            raise _Failed("the vehicle has not reported its home position yet")
-        target = intent.target_ned
-        lat, lon, alt = ned_to_global(home, target)
+        field, here = self._link.field, self._state.field_ned
+        if field is None or here is None:
+            raise _Failed("the vehicle has not reported its position and home yet")
+        user = intent.user_ned
+        if user is not None:
+            clearance = path_clearance(here, target, user)
+            if clearance < self.settings.user_clearance_m:
+                raise _Refused(
+                    f"the path to {tuple(round(c, 1) for c in target)} would pass "
+                    f"{clearance:.1f} m from the user (at least {self.settings.user_clearance_m:g})"
+                )
+        lat, lon, alt = field.to_global(target)
         await self._call("goto_location", lambda a: a.goto_location(lat, lon, alt, math.nan))
         tolerance, settled = self.settings.arrive_tolerance_m, self.settings.settled_speed_m_s
 
-        def arrived(_: DroneState) -> bool:
-            position, velocity = self._link.global_position, self._link.velocity_ned
-            if position is None or velocity is None:
-                return False
-            here = global_to_ned(home, position)
-            return math.dist(here, target) < tolerance and math.hypot(*velocity) < settled
+        def arrived(s: DroneState) -> bool:
+            return (
+                s.field_ned is not None
+                and math.dist(s.field_ned, target) < tolerance
+                and self._speed() < settled
+            )
 
         await self._wait_until(arrived, f"arrival at {tuple(round(c, 1) for c in target)}")
 
@@ -369,7 +444,8 @@ class Drone:
         assert self._link.mavsdk_types is not None
         yaw = self._link.mavsdk_types.OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER
         await self._call("do_orbit", lambda a: a.do_orbit(radius, speed, yaw, lat, lon, alt))
-        # PX4's Orbit is reported by MAVSDK as POSCTL (it has no orbit flight mode).
+        # PX4's Orbit is reported by MAVSDK as POSCTL (it has no orbit flight mode), and only
+        # with the next 1 Hz heartbeat.
         await self._wait_until(
             lambda s: s.flight_mode == "POSCTL",
             "the orbit to begin",
@@ -377,6 +453,40 @@ class Drone:
         )
 
     # -- plumbing ------------------------------------------------------------------------------
+
+    def _speed(self) -> float:
+        velocity = self._link.velocity_ned
+        return math.hypot(*velocity) if velocity is not None else math.inf
+
+    async def _reposition(self, point: Geo) -> None:
+        lat, lon, alt = point
+        await self._call("goto_location", lambda a: a.goto_location(lat, lon, alt, math.nan))
+
+    def _at_rest_near(self, rest: Geo) -> Callable[[DroneState], bool]:
+        """A condition: slower than ``settled_speed_m_s`` and within :data:`STOP_NEAR_M` of
+        ``rest`` (a vehicle slowing through zero as it turns back after an overshoot is not
+        at rest; PX4 creeps its last metre to a reposition target, which is)."""
+        field = FieldFrame(rest)
+
+        def at_rest(_: DroneState) -> bool:
+            position = self._link.global_position
+            if position is None or self._speed() >= self.settings.settled_speed_m_s:
+                return False
+            return math.hypot(*field.to_ned(position)[:2]) < STOP_NEAR_M
+
+        return at_rest
+
+    def _rest_point(self) -> Geo:
+        """Where the vehicle comes to rest if it brakes now (``v * latency + v^2 / 2a``
+        ahead), at its current altitude (WGS84)."""
+        position, velocity = self._link.global_position, self._link.velocity_ned
+        if position is None:
+            raise _Failed("the vehicle has not reported its position yet")
+        if velocity is None:
+            return position
+        vn, ve, _ = velocity
+        reach = BRAKE_LATENCY_S + math.hypot(vn, ve) / (2 * BRAKE_DECELERATION)  # seconds of v
+        return FieldFrame(position).to_global((vn * reach, ve * reach, 0.0))
 
     async def _call(self, name: str, fn: Callable[[Any], Awaitable[Any]]) -> Any:
         try:
@@ -394,4 +504,4 @@ class Drone:
             raise _Failed(str(error)) from None
 
 
-__all__ = ["Drone", "DroneSettings"]
+__all__ = ["Drone", "DroneSettings", "path_clearance"]

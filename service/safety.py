@@ -18,7 +18,8 @@ already in the     take_off while flying
 air
 not in the air     summon or circle on the ground
 no position        summon or circle before the drone has reported its position
-geofence           the target (or the drone) is outside ``geofence_radius_m`` of home
+geofence           the target (or the drone) is outside ``geofence_radius_m`` of the field
+                   origin (:mod:`service.frames`)
 user outside       summon towards a tracked user position outside the geofence (more
 geofence           likely a tracking or calibration error than a person that far away)
 height             circle while above ``max_height_m``
@@ -82,14 +83,14 @@ class SafetySettings:
     max_height_m : float
         Highest take-off height; no circle above it; summons fly no higher.
     geofence_radius_m : float
-        Horizontal distance from home no target may exceed.
+        Horizontal distance from the field origin (service.frames) no target may exceed.
     summon_stop_distance_m : float
         How far from the user a summoned drone stops, and the closest an orbit may pass.
     takeoff_height_m, orbit_radius_m : float
         Take-off height and orbit radius of the intents.
     user_position_ned : tuple of float
-        Where the user stands, metres (north, east, down) from home, when the tracker does
-        not say (a decision's ``user_ned``, see :mod:`contract.payload`).
+        Where the user stands, metres (north, east, down) from the field origin, when the
+        tracker does not say (a decision's ``user_ned``, see :mod:`contract.payload`).
     gesture_control : bool
         Whether gestures fly the drone from the start. Off by default: on everyday motion
         the recogniser still makes 0.02-0.4 false commands a minute, so a person must turn
@@ -235,7 +236,7 @@ class SafetyGate:
         drone : DroneState or None
             The vehicle's latest state (None: no vehicle configured).
         user_ned : tuple of float, optional
-            Where the tracker says the user stands (NED from home), if it says.
+            Where the tracker says the user stands (NED from the field origin), if it says.
         """
         behaviour = decision.behaviour
         run = self._runs.get(user)
@@ -308,7 +309,7 @@ class SafetyGate:
         tracked: tuple[float, float, float] | None = None,
     ) -> Intent | None:
         s = self.settings
-        position = drone.position_ned if drone is not None else None
+        position = drone.field_ned if drone is not None else None  # the field frame
         if action == Action.TAKE_OFF:
             if drone is not None and drone.in_air:
                 return self._refuse(Refusal.ALREADY_IN_THE_AIR)
@@ -325,12 +326,13 @@ class SafetyGate:
         if action == Action.SUMMON:
             if tracked is None:
                 target = self.summon_target(position)
-                return Intent(Action.SUMMON, user, reason, target_ned=target)
+                where = s.user_position_ned
+                return Intent(Action.SUMMON, user, reason, target_ned=target, user_ned=where)
             if math.hypot(*tracked[:2]) > s.geofence_radius_m:
                 return self._refuse(Refusal.USER_OUTSIDE_GEOFENCE)
             target = self.summon_target(position, tracked)
             why = f"{reason}, towards the tracked user"
-            return Intent(Action.SUMMON, user, why, target_ned=target)
+            return Intent(Action.SUMMON, user, why, target_ned=target, user_ned=tracked)
         # circle: around here, so the whole circle must fit in the fence
         if math.hypot(*position[:2]) + s.orbit_radius_m > s.geofence_radius_m:
             return self._refuse(Refusal.GEOFENCE)
@@ -361,18 +363,18 @@ class SafetyGate:
         un, ue, _ = s.user_position_ned if user_ned is None else user_ned
         dn, de = drone_ned[0] - un, drone_ned[1] - ue
         distance = math.hypot(dn, de)
-        if distance < 1e-6:  # right above the user: back off towards home
+        if distance < 1e-6:  # right above the user: back off towards the field origin
             dn, de = -un, -ue
             distance = math.hypot(dn, de)
             if distance < 1e-6:
-                dn, de, distance = 1.0, 0.0, 1.0  # the user stands at home: north
+                dn, de, distance = 1.0, 0.0, 1.0  # the user stands at the origin: north
         north = un + s.summon_stop_distance_m * dn / distance
         east = ue + s.summon_stop_distance_m * de / distance
-        from_home = math.hypot(north, east)
-        if from_home > s.geofence_radius_m:
+        from_origin = math.hypot(north, east)
+        if from_origin > s.geofence_radius_m:
             north, east = (
-                north * s.geofence_radius_m / from_home,
-                east * s.geofence_radius_m / from_home,
+                north * s.geofence_radius_m / from_origin,
+                east * s.geofence_radius_m / from_origin,
             )
         down = max(drone_ned[2], -s.max_height_m)
         return (north, east, down)

@@ -64,7 +64,9 @@ class Intent:
     reason : str
         Free text kept in the command log.
     target_ned : tuple of float, optional
-        Summon target, metres (north, east, down) from home.
+        Summon target, metres (north, east, down) in the field frame (:mod:`service.frames`).
+    user_ned : tuple of float, optional
+        Where the user stands (field frame), for a summon: its path must keep clear.
     height_m : float, optional
         Take-off height above home (default :attr:`DroneSettings.takeoff_height_m`).
     radius_m : float, optional
@@ -75,6 +77,7 @@ class Intent:
     source: str
     reason: str = ""
     target_ned: tuple[float, float, float] | None = None
+    user_ned: tuple[float, float, float] | None = None
     height_m: float | None = None
     radius_m: float | None = None
 
@@ -90,8 +93,10 @@ class Intent:
 class DroneState:
     """The vehicle as telemetry last described it.
 
-    ``position_ned`` is the autopilot's local frame (PX4 and the simulator: origin where the
-    vehicle started, i.e. home); ``relative_altitude_m`` is height above home;
+    Frames (:mod:`service.frames`): ``field_ned`` is the position in the field frame, the one
+    every target, the user and the geofence are in; ``position_ned`` is the autopilot's
+    local frame (origin where its estimator started; shown, never used to aim);
+    ``relative_altitude_m`` is height above home, which PX4 moves at every arming.
     ``updated_monotonic`` is :func:`time.monotonic` at the last telemetry update (0: never).
     """
 
@@ -113,6 +118,10 @@ class DroneState:
     """Home latitude, longitude (degrees) and altitude AMSL (m)."""
     status_text: str = ""
     """The autopilot's last STATUSTEXT (e.g. why it denied a command)."""
+    field_ned: tuple[float, float, float] | None = None
+    """Position north, east, down (m) from the field origin."""
+    field_origin: tuple[float, float, float] | None = None
+    """The field frame's origin: latitude, longitude (degrees), altitude AMSL (m)."""
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,7 @@ from collections.abc import AsyncIterator, Awaitable, Callable
 from types import SimpleNamespace
 from typing import Any
 
+from .frames import FieldFrame, Geo
 from .types import DroneState
 
 log = logging.getLogger(__name__)
@@ -64,12 +65,17 @@ class VehicleLink:
         MAVSDK connection URL, e.g. ``"udpin://0.0.0.0:14540"``.
     command_timeout_s : float
         Longest wait for one call (MAVSDK itself gives up after ~2 s without an ACK).
+    field_origin : tuple of float, optional
+        The field frame's origin (:mod:`service.frames`); default: the first home reported.
     """
 
-    def __init__(self, url: str, command_timeout_s: float):
+    def __init__(self, url: str, command_timeout_s: float, field_origin: Geo | None = None):
         self.url = url
         self.command_timeout_s = command_timeout_s
         self.state = DroneState()
+        self.field: FieldFrame | None = None
+        if field_origin is not None:
+            self._set_field(tuple(field_origin))  # type: ignore[arg-type]
         self.global_position: tuple[float, float, float] | None = None  # lat, lon, alt AMSL
         self.velocity_ned: tuple[float, float, float] | None = None
         self.mavsdk_types: SimpleNamespace | None = None
@@ -79,6 +85,11 @@ class VehicleLink:
         self._calls: set[asyncio.Task] = set()  # MAVSDK calls in flight (in executor threads)
         self._call_lock: asyncio.Lock | None = None
         self._status_since = 0.0  # monotonic time of the last STATUSTEXT
+
+    def _set_field(self, origin: Geo) -> None:
+        self.field = FieldFrame(origin)
+        self.state.field_origin = origin
+        log.info("drone: field origin %.7f, %.7f, %.1f m AMSL", *origin)
 
     @property
     def ready(self) -> bool:
@@ -183,6 +194,8 @@ class VehicleLink:
             s.latitude_deg, s.longitude_deg = p.latitude_deg, p.longitude_deg
             s.relative_altitude_m = p.relative_altitude_m
             self.global_position = (p.latitude_deg, p.longitude_deg, p.absolute_altitude_m)
+            if self.field is not None:
+                s.field_ned = self.field.to_ned(self.global_position)
 
         def position_velocity(pv: Any) -> None:
             p, v = pv.position, pv.velocity
@@ -204,6 +217,8 @@ class VehicleLink:
         def home(h: Any) -> None:
             if math.isfinite(h.latitude_deg) and math.isfinite(h.longitude_deg):
                 s.home = (h.latitude_deg, h.longitude_deg, h.absolute_altitude_m)
+                if self.field is None:  # the field origin: the first home this service sees
+                    self._set_field(s.home)
 
         def health(value: bool) -> None:
             s.health_ok = value

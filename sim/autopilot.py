@@ -85,8 +85,10 @@ class Autopilot:
         self._orbit: Orbit | None = None
         self._offboard: OffboardSetpoint | None = None
         self._armed_at = 0.0
+        self._climb_from = 0.0  # a take-off climbs from then on (motors spun up)
+        self._creep = False  # in Hold, the rest of a take-off is climbed slowly
         self._flew_since_arming = False
-        self._land_detector = LandDetector()
+        self._land_detector = LandDetector(self.config.land_detect_s)
         self._failsafes = FailsafeMonitor(self.say)
 
     # -- status ------------------------------------------------------------------------------
@@ -99,6 +101,11 @@ class Autopilot:
     def ready(self) -> bool:
         """The estimator has converged: health is good and arming is possible."""
         return self.now >= self.config.estimator_ready_s
+
+    @property
+    def gcs_lost(self) -> bool:
+        """No ground-station heartbeat for ``gcs_loss_timeout_s`` (after one was heard)."""
+        return self._failsafes.gcs_lost
 
     @property
     def landed(self) -> bool:
@@ -149,8 +156,10 @@ class Autopilot:
                 return self._denied("Arming denied: vehicle not landed")
         self.armed = True
         self._armed_at = self.now
+        self._climb_from = max(self._climb_from, self.now + self.config.spoolup_s)
         self._flew_since_arming = False
         self._failsafes.armed()
+        self.home = self.estimate.position  # PX4 sets home at arming
         if self.mode is not FlightMode.TAKEOFF:
             self._set_mode(FlightMode.HOLD)
             self._target = self.estimate.position
@@ -196,6 +205,7 @@ class Autopilot:
         self._target = (p[0], p[1], self.home[2] - altitude)
         self._target_yaw = None
         self.failsafe = False
+        self._climb_from = self.now + self.config.spoolup_s
         self._set_mode(FlightMode.TAKEOFF)
         return ACCEPTED
 
@@ -213,11 +223,20 @@ class Autopilot:
             self.say("Landing at current position")
 
     def hold(self) -> CommandResult:
+        """Switch to Hold: brake and hold where the vehicle comes to rest.
+
+        As on PX4, a switch to the mode the vehicle is already in does nothing: a goto
+        (DO_REPOSITION) runs inside Hold, so Hold does not stop it. To stop a goto, send a
+        reposition to where the vehicle is.
+        """
+        if self.mode is FlightMode.HOLD:
+            return ACCEPTED
         self.failsafe = False
         self._enter_hold()
         return ACCEPTED
 
     def _enter_hold(self) -> None:
+        self._creep = False
         self._target = brake_point(self.estimate)
         self._target_speed = self.config.cruise_speed
         self._target_yaw = None
@@ -262,6 +281,7 @@ class Autopilot:
             else self.config.cruise_speed
         )
         self._target_yaw = yaw if yaw is not None and math.isfinite(yaw) else None
+        self._creep = False
         self._set_mode(FlightMode.HOLD)
         return ACCEPTED
 
@@ -295,6 +315,7 @@ class Autopilot:
         direction = math.copysign(1.0, radius) * math.copysign(1.0, speed)
         # Keep the centripetal acceleration within what the controller can do (~2 m/s^2).
         speed = min(abs(speed), math.sqrt(2.0 * abs(radius)), self.config.max_speed)
+        speed *= self.config.orbit_speed_as_flown
         self.failsafe = False
         self._orbit = Orbit(
             north=centre[0],
@@ -352,7 +373,7 @@ class Autopilot:
         self.armed = True
         self._flew_since_arming = True
         self._land_detector.airborne()
-        self.hold()
+        self._enter_hold()
 
     def set_home(self, north: float, east: float, down: float) -> CommandResult:
         self.home = (north, east, down)
@@ -393,6 +414,8 @@ class Autopilot:
         self.estimate = estimate
         self.on_ground = on_ground
         self.battery = battery
+        if not self.armed:  # PX4: home follows the vehicle while it is disarmed
+            self.home = estimate.position
         self._detect_landing(on_ground, height_true)
         offboard_since = None
         if self.mode is FlightMode.OFFBOARD:
@@ -475,15 +498,32 @@ class Autopilot:
         mode = self.mode
         if mode is FlightMode.HOLD:
             n, e, d = self._target
-            return Setpoint(n, e, d, yaw=self._target_yaw, max_speed_xy=self._target_speed)
+            climb = c.hold_creep_speed if self._creep else Setpoint.max_speed_up
+            self._creep = self._creep and abs(p[2] - d) > 0.05
+            # A goto brakes early and crawls the last metre, as PX4's does (PX4 SITL: 8 m in
+            # 8.4-9.8 s, yet 3.9 m/s reached on 16 m).
+            remaining = math.hypot(n - p[0], e - p[1]) - c.goto_crawl_distance
+            approach = math.sqrt(2.0 * c.goto_deceleration * max(0.0, remaining))
+            return Setpoint(
+                n,
+                e,
+                d,
+                yaw=self._target_yaw,
+                max_speed_xy=max(c.goto_crawl_speed, min(self._target_speed, approach)),
+                max_speed_up=climb,
+            )
         if mode is FlightMode.TAKEOFF:
             n, e, d = self._target
-            if abs(p[2] - d) < 0.15 and abs(self.estimate.velocity[2]) < 0.3:
-                self._target = (n, e, d)
+            if self.now < self._climb_from:  # motors spinning up: stay on the ground
+                return Setpoint(n, e, p[2], max_speed_xy=1.0)
+            if self.home[2] - p[2] >= c.takeoff_handover * (self.home[2] - d):
+                # PX4 hands over to Hold short of the altitude, which then creeps up to it.
                 self._set_mode(FlightMode.HOLD)
+                self._creep = True
                 self._target_speed = c.cruise_speed
                 self._target_yaw = None
-            return Setpoint(n, e, d, max_speed_up=c.takeoff_speed, max_speed_xy=1.0)
+            ramp = min(1.0, max(0.05, (self.now - self._climb_from) / c.takeoff_ramp_s))
+            return Setpoint(n, e, d, max_speed_up=c.takeoff_speed * ramp, max_speed_xy=1.0)
         if mode is FlightMode.LAND:
             n, e, _ = self._target
             return Setpoint(n, e, None, velocity=(0.0, 0.0, descent_speed(c, self.height)))

@@ -187,7 +187,7 @@ class CommandHandler:
             mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
             mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
         ):
-            alt += v.config.home[2] - v.autopilot.home[2]
+            alt += v.config.origin[2] - v.autopilot.home[2]
         north, east, down = v.global_to_ned(msg.lat_int / 1e7, msg.lon_int / 1e7, alt)
         use_xy = not mask & 0b011
         self._offboard(
@@ -255,10 +255,10 @@ class CommandHandler:
         v = self.vehicle
         est = v.estimate
         if math.isfinite(lat) and math.isfinite(lon):
-            north, east, _ = v.global_to_ned(lat, lon, v.config.home[2])
+            north, east, _ = v.global_to_ned(lat, lon, v.config.origin[2])
         else:
             north, east = est.position[0], est.position[1]
-        down = v.config.home[2] - alt if math.isfinite(alt) else math.nan
+        down = v.config.origin[2] - alt if math.isfinite(alt) else math.nan
         return north, east, down
 
     def _execute(self, command: int, p, x: float, y: float, z: float, frame) -> Result:
@@ -273,7 +273,7 @@ class CommandHandler:
         if command == C.MAV_CMD_NAV_TAKEOFF:
             altitude = None
             if math.isfinite(z):
-                altitude = z - (v.config.home[2] - ap.home[2])  # AMSL -> above home
+                altitude = z - (v.config.origin[2] - ap.home[2])  # AMSL -> above home
             return ap.takeoff(altitude).result
         if command == C.MAV_CMD_NAV_LAND:
             return ap.land().result

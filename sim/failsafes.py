@@ -1,8 +1,8 @@
 """The land detector and the failsafes of the simulated autopilot, PX4-like.
 
 Land detector (:class:`LandDetector`): in the air once the airframe has left the ground by
-more than 0.15 m; landed again after 0.5 s of ground contact with a vertical speed under
-0.5 m/s.
+more than 0.15 m; landed again after ``detect_s`` of ground contact with a vertical speed
+under 0.5 m/s.
 
 Failsafes (:class:`FailsafeMonitor`), checked every control step; each asks the mode machine
 for an action (``"hold"``, ``"land"``, ``"rtl"`` or ``"none"``: warn only), once per event:
@@ -44,7 +44,8 @@ def inside_fence(
 class LandDetector:
     """Landed or in the air, from ground contact, height and vertical speed."""
 
-    def __init__(self) -> None:
+    def __init__(self, detect_s: float = 0.5) -> None:
+        self.detect_s = detect_s
         self.landed = True
         self.landed_at = 0.0
         self._contact_since: float | None = None
@@ -66,7 +67,7 @@ class LandDetector:
             return ""
         if self._contact_since is None:
             self._contact_since = now
-        if now - self._contact_since > 0.5 and abs(vertical_speed) < 0.5:
+        if now - self._contact_since > self.detect_s and abs(vertical_speed) < 0.5:
             self.landed, self.landed_at = True, now
             return "landing"
         return ""

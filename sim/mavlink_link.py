@@ -69,6 +69,9 @@ class MavlinkLink:
         self.mav = mavlink.MAVLink(self, srcSystem=sysid, srcComponent=compid)
         self.mav.robust_parsing = True
         self.received = 0
+        self.cut = False
+        """While True the link is down: nothing is sent and what arrives is lost (a radio out
+        of range, a cable pulled); the vehicle flies on. For tests of a lost link."""
         self.bad_packets = 0
         self.dropped_messages = 0
         self.telemetry = Telemetry(self)
@@ -85,6 +88,8 @@ class MavlinkLink:
 
     def write(self, data: bytes) -> None:
         """File-like sink for pymavlink: one datagram to every peer."""
+        if self.cut:
+            return
         for peer in self.peers:
             try:
                 self.sock.sendto(data, peer)
@@ -108,6 +113,8 @@ class MavlinkLink:
                 break
             except OSError:  # ConnectionRefused from an earlier send to a closed port
                 continue
+            if self.cut:
+                continue  # lost on the way
             try:
                 messages = self.mav.parse_buffer(data) or []
             except Exception:

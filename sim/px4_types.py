@@ -70,16 +70,38 @@ FAILSAFE_ACTIONS = ("hold", "land", "rtl", "none")
 
 @dataclass(frozen=True)
 class AutopilotConfig:
-    """Autopilot parameters (PX4 parameter names and defaults in brackets)."""
+    """Autopilot parameters (PX4 parameter names and defaults in brackets).
+
+    Where PX4 SITL was measured (``../shared/docs/px4-sitl.md``, ``docs/sim.md``), the
+    defaults reproduce what it did: a take-off to 3 m that hands over to Hold at 2.25 m and
+    creeps up from there (7-12 s in all), a landing from 3 m that disarms 11-23 s later, an
+    orbit flown slower than asked, and no action of its own when the ground station is lost.
+    """
 
     estimator_ready_s: float = 3.5
     """Simulated seconds after start until the estimator is ready and arming allowed."""
     takeoff_altitude: float = 5.0  # MIS_TAKEOFF_ALT, as measured on PX4 SITL
     takeoff_speed: float = 1.5  # MPC_TKO_SPEED
+    spoolup_s: float = 1.0  # COM_SPOOLUP_TIME: motors spin up before a take-off climbs
+    takeoff_ramp_s: float = 3.0  # MPC_TKO_RAMP_T: climb speed ramps up over this long
+    takeoff_handover: float = 0.75
+    """Fraction of the take-off altitude at which Takeoff hands over to Hold (PX4: 2.25 of 3 m)."""
+    hold_creep_speed: float = 0.1
+    """m/s the rest of the take-off altitude is climbed at in Hold (PX4 crept 2.25 -> 3 m)."""
     land_speed: float = 0.7  # MPC_LAND_SPEED
     land_slow_altitude: float = 5.0  # MPC_LAND_ALT2: below it descend at land_speed
+    land_crawl_altitude: float = 1.0  # MPC_LAND_ALT3: below it descend at land_crawl_speed
+    land_crawl_speed: float = 0.3  # MPC_LAND_CRWL
+    land_detect_s: float = 3.0
+    """Seconds of still ground contact before the land detector says landed."""
     descent_speed: float = 1.5  # MPC_Z_VEL_MAX_DN
     cruise_speed: float = 5.0  # MPC_XY_CRUISE
+    goto_deceleration: float = 1.0
+    """m/s^2 a goto plans to brake at before its last metres."""
+    goto_crawl_distance: float = 1.5
+    goto_crawl_speed: float = 0.25
+    """A goto crawls its last ``goto_crawl_distance`` metres at this speed (m/s): PX4 SITL
+    took 8.4-9.8 s for 8 m yet reached 3.9 m/s on 16 m."""
     max_speed: float = 12.0  # MPC_XY_VEL_MAX
     rtl_altitude: float = 15.0  # RTL_RETURN_ALT (PX4: 60 m; lower suits a small field)
     disarm_after_land_s: float = 2.0  # COM_DISARM_LAND
@@ -87,13 +109,15 @@ class AutopilotConfig:
     offboard_loss_timeout_s: float = 1.0  # COM_OF_LOSS_T (link seconds)
     offboard_loss_action: str = "hold"  # issue 4; PX4 with no RC lands instead
     gcs_loss_timeout_s: float = 10.0  # COM_DL_LOSS_T (link seconds)
-    gcs_loss_action: str = "rtl"  # NAV_DLL_ACT
+    gcs_loss_action: str = "none"  # NAV_DLL_ACT (PX4 default 0: no action, only a warning)
     geofence_radius: float | None = None  # GF_MAX_HOR_DIST, metres from home
     geofence_altitude: float | None = None  # GF_MAX_VER_DIST, metres above home
     geofence_action: str = "hold"  # GF_ACTION
     battery_low: float = 0.15  # BAT_LOW_THR: warn
     battery_critical: float = 0.07  # BAT_CRIT_THR: land
     orbit_default_speed: float = 1.0
+    orbit_speed_as_flown: float = 0.75
+    """Fraction of the asked orbit speed flown (PX4 SITL: 0.6-0.9 m/s for 1 m/s)."""
 
     def __post_init__(self) -> None:
         for name in ("offboard_loss_action", "gcs_loss_action", "geofence_action"):

@@ -60,7 +60,7 @@ class SimSettings:
     estimator_ready_s: float = 3.5
     battery: float = 1.0
     battery_capacity_mah: float = 5000.0
-    gcs_loss_action: str = "rtl"
+    gcs_loss_action: str = "none"
     gcs_loss_timeout_s: float = 10.0
     offboard_loss_action: str = "hold"
     offboard_loss_timeout_s: float = 1.0
@@ -106,7 +106,7 @@ class SimSettings:
             wind=self.wind,
             wind_gust=self.wind_gust,
             seed=self.seed + index,
-            home=(lat, lon, alt),
+            origin=(lat, lon, alt),
             battery=self.battery,
             airframe=QuadrotorParams(battery_capacity_mah=self.battery_capacity_mah),
             autopilot=autopilot,

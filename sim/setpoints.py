@@ -51,7 +51,10 @@ def brake_point(estimate: Estimate) -> tuple[float, float, float]:
 
 
 def descent_speed(config: AutopilotConfig, height: float) -> float:
-    """Land speed below ``land_slow_altitude`` metres above home, descent speed above it."""
+    """Crawl below ``land_crawl_altitude`` metres above home, land speed below
+    ``land_slow_altitude``, descent speed above it."""
+    if height < config.land_crawl_altitude:
+        return config.land_crawl_speed
     return config.land_speed if height < config.land_slow_altitude else config.descent_speed
 
 

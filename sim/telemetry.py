@@ -70,7 +70,6 @@ class Telemetry:
         self.sysid = link.sysid
         self.intervals = dict(DEFAULT_INTERVALS)
         self._next_send = {msg_id: 0.0 for msg_id in self.intervals}
-        self._last_heartbeat_state: tuple | None = None
         self._statustext_id = 0
 
     @property
@@ -95,13 +94,9 @@ class Telemetry:
 
     def send_due(self, wall: float) -> None:
         """Stream every telemetry message whose interval has elapsed, and STATUSTEXTs."""
+        # As PX4: mode and arming changes show only in the next 1 Hz heartbeat (a ground
+        # station sees an orbit begin up to a second after it did).
         ap = self.vehicle.autopilot
-        state = (ap.armed, ap.mode, ap.failsafe, ap.ready, ap.terminated)
-        if state != self._last_heartbeat_state:
-            # Not PX4 (which waits for the 1 Hz tick), but harmless and makes mode and
-            # arming changes visible to MAVSDK at once.
-            self._last_heartbeat_state = state
-            self._next_send[mavlink.MAVLINK_MSG_ID_HEARTBEAT] = 0.0
         for msg_id, interval in self.intervals.items():
             if interval <= 0 or wall < self._next_send.get(msg_id, 0.0):
                 continue
@@ -237,7 +232,7 @@ class Telemetry:
                 math.hypot(vn, ve),
                 int(math.degrees(yaw) % 360),
                 throttle,
-                v.config.home[2] - est.position[2],
+                v.config.origin[2] - est.position[2],
                 -vd,
             )
         elif msg_id == mavlink.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS:

@@ -22,7 +22,7 @@ from .px4_types import AutopilotConfig
 from .sensors import Estimator, NoiseParams
 
 EARTH_RADIUS = 6_378_137.0
-"""WGS84 equatorial radius, m (flat-earth conversion near home)."""
+"""WGS84 equatorial radius, m (flat-earth conversion near the local origin)."""
 
 PX4_HOME = (47.3977434, 8.5455942, 489.4)
 """PX4 SITL's default home: latitude, longitude (degrees), altitude AMSL (m)."""
@@ -42,8 +42,10 @@ class VehicleConfig:
         Mean wind north, east (m/s); ``wind_gust`` the gusts' standard deviation.
     seed : int
         Seeds every random draw of this vehicle.
-    home : tuple of float
-        Latitude, longitude (degrees), altitude AMSL (m) of the local origin.
+    origin : tuple of float
+        Latitude, longitude (degrees), altitude AMSL (m) of the local origin: where the
+        vehicle boots, fixed for its whole run (home starts there and then follows the
+        vehicle while it is disarmed, as on PX4).
     battery : float
         Initial state of charge 0..1.
     """
@@ -55,7 +57,7 @@ class VehicleConfig:
     wind: tuple[float, float] = (0.0, 0.0)
     wind_gust: float = 0.0
     seed: int = 0
-    home: tuple[float, float, float] = PX4_HOME
+    origin: tuple[float, float, float] = PX4_HOME
     battery: float = 1.0
     airframe: QuadrotorParams = field(default_factory=QuadrotorParams)
     gains: ControllerGains = field(default_factory=ControllerGains)
@@ -88,7 +90,7 @@ class SimulatedVehicle:
     >>> vehicle = SimulatedVehicle(VehicleConfig(autopilot=AutopilotConfig(estimator_ready_s=0.1)))
     >>> vehicle.advance(0.2)
     >>> _ = vehicle.autopilot.takeoff(3.0), vehicle.autopilot.arm()
-    >>> vehicle.advance(6.0)
+    >>> vehicle.advance(12.0)  # spool-up, climb, hand-over to Hold and the creep, as on PX4
     >>> round(vehicle.state.height, 1)
     3.0
     """
@@ -175,17 +177,17 @@ class SimulatedVehicle:
         self.quad.step(thrust, torque, dt)
         self._steps += 1
 
-    # -- geodesy (flat earth around home) -------------------------------------------------------
+    # -- geodesy (flat earth around the local origin) ------------------------------------------
 
     def ned_to_global(self, north: float, east: float, down: float) -> tuple[float, float, float]:
         """Local NED (m) to latitude, longitude (degrees) and altitude AMSL (m)."""
-        lat0, lon0, alt0 = self.config.home
+        lat0, lon0, alt0 = self.config.origin
         lat = lat0 + math.degrees(north / EARTH_RADIUS)
         lon = lon0 + math.degrees(east / (EARTH_RADIUS * math.cos(math.radians(lat0))))
         return lat, lon, alt0 - down
 
     def global_to_ned(self, lat: float, lon: float, alt: float) -> tuple[float, float, float]:
-        lat0, lon0, alt0 = self.config.home
+        lat0, lon0, alt0 = self.config.origin
         north = math.radians(lat - lat0) * EARTH_RADIUS
         east = math.radians(lon - lon0) * EARTH_RADIUS * math.cos(math.radians(lat0))
         return north, east, alt0 - alt

@@ -100,8 +100,8 @@ def speed(state: DroneState) -> float:
 
 
 def horizontal(state: DroneState) -> tuple[float, float]:
-    assert state.position_ned is not None
-    return state.position_ned[0], state.position_ned[1]
+    assert state.field_ned is not None
+    return state.field_ned[0], state.field_ned[1]
 
 
 async def test_take_off_reaches_the_height(flight: Flight) -> None:
@@ -136,11 +136,11 @@ async def test_summon_flies_to_the_target_and_stops_there(flight: Flight) -> Non
     target = (6.0, -4.0, -4.0)
     record = await do(drone, Intent("summon", "alice", target_ned=target))
     assert record.result == "ok", record
-    assert drone.state.position_ned is not None
-    assert math.dist(drone.state.position_ned, target) < 0.5
+    assert drone.state.field_ned is not None
+    assert math.dist(drone.state.field_ned, target) < 0.5
     await sim_sleep(flight.sim, 2.0)  # stopped: still there 2 s later
-    assert drone.state.position_ned is not None
-    assert math.dist(drone.state.position_ned, target) < 0.5
+    assert drone.state.field_ned is not None
+    assert math.dist(drone.state.field_ned, target) < 0.5
     assert drone.state.flight_mode == "HOLD"
 
 
@@ -163,41 +163,80 @@ async def test_circle_orbits_the_current_position(flight: Flight) -> None:
     assert turned > math.pi, turned  # it goes round, not back and forth
 
 
-async def test_newest_intent_wins(flight: Flight) -> None:
+async def test_equal_ranks_queue_and_the_newest_waiting_one_wins(flight: Flight) -> None:
     drone = flight.drone
     await airborne(drone)
-    # Two at once: the first has not started when the second arrives.
-    first = Intent("summon", "alice", target_ned=(0.0, 0.0, -3.0))
-    second = Intent("hover", "alice")
-    drone.request(first)
-    record = await do(drone, second)
-    assert record.result == "ok"
-    assert next(c for c in drone.commands if c.intent is first).result == "superseded"
-    # While one runs, a waiting intent is replaced by a newer one, which runs after it.
-    running_one = Intent("summon", "alice", target_ned=(8.0, 8.0, -3.0))
+    running = Intent("summon", "alice", target_ned=(8.0, 8.0, -3.0))
     waiting = Intent("circle", "alice")
-    newest = Intent("hover", "alice")
-    drone.request(running_one)
+    newest = Intent("summon", "alice", target_ned=(2.0, 2.0, -3.0))
+    drone.request(running)
     await until(lambda: speed(drone.state) > 0.5, 10, "the summon under way")
-    drone.request(waiting)
-    assert (await do(drone, newest)).result == "ok"
-    results = {c.intent.action: c.result for c in drone.commands[-3:]}
-    assert results == {"circle": "superseded", "summon": "ok", "hover": "ok"}
+    drone.request(waiting)  # the same rank as the running summon: it waits...
+    record = await do(drone, newest)  # ...and a newer one of that rank replaces it
+    assert record.result == "ok", record
+    assert next(c for c in drone.commands if c.intent is running).result == "ok"  # not cut
+    assert next(c for c in drone.commands if c.intent is waiting).result == "superseded by summon"
 
 
-async def test_stop_preempts_a_running_action_and_holds(flight: Flight) -> None:
+async def test_stop_halts_a_summon_where_hold_alone_does_not(flight: Flight) -> None:
+    """PX4 ignores Hold while in Hold, and a goto runs inside Hold (the simulator does the
+    same): the stop must brake with a reposition, confirmed in telemetry."""
+    drone, sim = flight.drone, flight.sim
+    await airborne(drone)
+    far = Intent("summon", "alice", target_ned=(-16.0, 0.0, -3.0))
+    drone.request(far)
+    await until(lambda: speed(drone.state) > 2.0, 20, "moving fast")
+    # What the old adapter did: a plain Hold. The vehicle flies on.
+    sim.call(lambda: sim.vehicles[0].autopilot.hold())
+    await sim_sleep(sim, 1.0)
+    assert speed(drone.state) > 1.0
+    started = sim.sim_time
+    record = await do(drone, Intent("stop", "rest"))
+    assert record.result == "ok", record
+    assert speed(drone.state) < 0.3
+    # Braked, then held still for a second (4 simulated at 4x): docs/sim.md has the times.
+    assert sim.sim_time - started < 12.0
+    assert next(c for c in drone.commands if c.intent is far).result == "superseded by stop"
+    position = drone.state.field_ned
+    await sim_sleep(sim, 6.0)  # and it stays where it stopped (creeping its last metre)
+    assert drone.state.field_ned is not None and position is not None
+    assert math.dist(drone.state.field_ned, position) < 2.0
+    assert math.dist(drone.state.field_ned, far.target_ned) > 4.0  # type: ignore[arg-type]
+    assert speed(drone.state) < 0.3
+
+
+async def test_a_hover_halts_a_summon_too(flight: Flight) -> None:
     drone = flight.drone
     await airborne(drone)
-    far = Intent("summon", "alice", target_ned=(-12.0, -12.0, -3.0))
+    far = Intent("summon", "alice", target_ned=(0.0, 16.0, -3.0))
     drone.request(far)
-    await until(lambda: speed(drone.state) > 1.0, 10, "moving")
-    record = await do(drone, Intent("stop", "rest"))
-    assert record.result == "ok"
-    assert next(c for c in drone.commands if c.intent is far).result == "superseded"
-    await sim_sleep(flight.sim, 4.0)  # braked and holding, far from the summon target
-    assert drone.state.flight_mode == "HOLD"
-    assert drone.state.position_ned is not None
-    assert math.dist(drone.state.position_ned, far.target_ned) > 3.0  # type: ignore[arg-type]
+    await until(lambda: speed(drone.state) > 2.0, 20, "moving fast")
+    record = await do(drone, Intent("hover", "safety"))
+    assert record.result == "ok" and speed(drone.state) < 0.3
+    assert next(c for c in drone.commands if c.intent is far).result == "superseded by hover"
+
+
+async def test_a_hover_never_cancels_a_land(flight: Flight) -> None:
+    drone = flight.drone
+    await airborne(drone)
+    land = Intent("land", "rest")
+    drone.request(land)
+    drone.request(Intent("hover", "safety"))  # the stream-loss failsafe, just after
+    drone.request(Intent("stop", "zenoh"))  # and a stop: neither may cancel the landing
+    record = await until_recorded(drone, land, 60)
+    assert record.result == "ok", record
+    later = [c for c in drone.commands if c.intent.action in ("hover", "stop")]
+    assert [c.result for c in later] == ["superseded: a land is waiting"] * 2
+    assert not drone.state.in_air and not drone.state.armed
+
+
+async def test_a_summon_that_would_pass_over_the_user_is_refused(flight: Flight) -> None:
+    drone = flight.drone
+    await airborne(drone)
+    # The drone is above the origin; the target lies beyond the user: over their head.
+    unsafe = Intent("summon", "alice", target_ned=(6.0, 0.0, -3.0), user_ned=(3.0, 0.2, 0.0))
+    record = await do(drone, unsafe)
+    assert record.result.startswith("refused: the path to (6.0, 0.0, -3.0) would pass 0.2 m")
     assert speed(drone.state) < 0.3
 
 
@@ -213,13 +252,49 @@ async def test_land_lands_and_disarms(flight: Flight) -> None:
     assert summon.result == "refused: not in the air"
 
 
-async def test_commands_without_a_vehicle_fail_and_do_not_crash() -> None:
+async def test_commands_without_a_vehicle_fail_and_stops_wait_for_one() -> None:
     async with Drone(f"udpin://0.0.0.0:{free_udp_port()}") as lonely:
         assert not await lonely.wait_connected(0.3)
-        for action in ("take_off", "hover", "stop"):
+        for action in ("take_off", "circle"):  # they move the vehicle: never later
             record = await do(lonely, Intent(action, "alice"), timeout=2)
             assert record.result == "failed: not connected to the vehicle"
+        stop = Intent("stop", "rest")
+        lonely.request(stop)
+        await asyncio.sleep(0.5)
+        assert all(c.intent is not stop for c in lonely.commands)  # waiting for a vehicle
         assert not lonely.state.connected
+    assert lonely.commands[-1].intent is stop
+    assert lonely.commands[-1].result == "failed: the drone adapter closed"
+
+
+async def test_a_stop_sent_while_the_link_is_down_goes_out_when_it_is_back(
+    flight: Flight,
+) -> None:
+    drone, sim = flight.drone, flight.sim
+    await airborne(drone)
+    away = Intent("summon", "alice", target_ned=(-20.0, 0.0, -3.0))
+    drone.request(away)
+    await until(lambda: speed(drone.state) > 1.0, 20, "the summon under way")
+    link = sim.links[0]
+    link.cut = True  # the radio link drops; the vehicle flies on with its goto
+    await until(lambda: not drone.state.connected, 15, "link loss seen")  # MAVSDK: ~3 s
+    summon = await until_recorded(drone, away, 5)
+    assert summon.result.startswith("failed: link lost"), summon
+    stop = Intent("stop", "rest")
+    drone.request(stop)
+    late = await do(drone, Intent("summon", "alice", target_ned=(0.0, 5.0, -3.0)))
+    assert late.result.startswith("superseded: a stop is")  # nothing stale flies later
+    assert all(c.intent is not stop for c in drone.commands)  # the stop is waiting
+    link.cut = False
+    await until(lambda: drone.state.connected, 15, "link back")
+    record = await until_recorded(drone, stop, 30)
+    assert record.result == "ok", record
+    assert speed(drone.state) < 0.3 and drone.state.in_air
+
+
+async def until_recorded(drone: Drone, intent: Intent, timeout: float) -> CommandRecord:
+    await until(lambda: any(c.intent is intent for c in drone.commands), timeout, intent.action)
+    return next(c for c in drone.commands if c.intent is intent)
 
 
 async def test_a_denied_command_is_recorded_with_the_autopilot_result() -> None:
@@ -234,26 +309,6 @@ async def test_a_denied_command_is_recorded_with_the_autopilot_result() -> None:
             assert (await do(early, Intent("hover", "alice"))).result == "ok"  # still working
 
 
-async def test_link_loss_fails_the_action_and_the_drone_reconnects(flight: Flight) -> None:
-    drone, vehicle = flight.drone, flight.vehicle
-    await airborne(drone)
-    away = Intent("summon", "alice", target_ned=(20.0, 0.0, -3.0))
-    drone.request(away)
-    await until(lambda: speed(drone.state) > 0.5, 10, "the summon under way")
-    vehicle.stop()  # the vehicle goes away mid-flight
-    await until(lambda: not drone.state.connected, 15, "link loss seen")  # MAVSDK: ~3 s
-    record = await do(drone, Intent("hover", "alice"), timeout=10)
-    assert record.result == "failed: not connected to the vehicle"
-    summon = next(c for c in drone.commands if c.intent is away)
-    assert summon.result.startswith("failed: link lost"), summon
-
-    vehicle.start()  # a fresh vehicle on the same port
-    await until(lambda: drone.state.connected, 10, "reconnected")
-    await until(lambda: drone.state.health_ok and not drone.state.in_air, 10, "fresh telemetry")
-    assert (await do(drone, Intent("take_off", "alice", height_m=2.0))).result == "ok"
-    assert drone.state.relative_altitude_m == pytest.approx(2.0, abs=0.3)
-
-
 async def test_intents_and_settings_are_checked() -> None:
     with pytest.raises(ValueError, match="unknown action"):
         Intent("flip", "alice")
@@ -264,3 +319,29 @@ async def test_intents_and_settings_are_checked() -> None:
 async def test_a_bad_url_is_an_error_at_start() -> None:
     with pytest.raises(ConnectionError, match="CONNECTION_URL_INVALID"):
         await Drone("bogus://nowhere").start()
+
+
+async def test_a_second_flight_from_elsewhere_summons_to_the_right_place(flight: Flight) -> None:
+    """PX4 moves home to where the vehicle lands; the local origin stays where it booted.
+    Targets in the field frame reach the same spot on every flight, at the same height."""
+    drone = flight.drone
+    await airborne(drone, 3.0)
+    assert (await do(drone, Intent("summon", "alice", target_ned=(6.0, 0.0, -3.0)))).result == "ok"
+    assert (await do(drone, Intent("land", "alice"), timeout=60)).result == "ok"
+    await until(
+        lambda: (
+            drone.state.home is not None
+            and abs(drone.state.home[0] - drone.state.field_origin[0]) > 3e-5
+        ),  # type: ignore[index]
+        15,
+        "home moved to the landing spot",
+    )
+    await airborne(drone, 3.0)
+    target = (-2.0, 4.0, -3.0)  # field frame
+    assert (await do(drone, Intent("summon", "alice", target_ned=target))).result == "ok"
+    assert drone.state.field_ned is not None
+    assert math.dist(drone.state.field_ned[:2], target[:2]) < 0.5
+    assert drone.state.field_ned[2] == pytest.approx(-3.0, abs=0.3)  # no climb
+    # The local frame (origin at boot) agrees here, and home is 6 m from both.
+    assert drone.state.position_ned is not None
+    assert math.dist(drone.state.position_ned[:2], target[:2]) < 0.5

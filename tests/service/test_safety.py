@@ -37,7 +37,7 @@ def flying(north: float = 5.0, east: float = 0.0, height: float = 3.0) -> DroneS
         armed=True,
         in_air=True,
         flight_mode="HOLD",
-        position_ned=(north, east, -height),
+        field_ned=(north, east, -height),
         relative_altitude_m=height,
         latitude_deg=47.4,
         longitude_deg=8.5,
@@ -52,7 +52,7 @@ def on_ground(north: float = 0.0, east: float = 0.0) -> DroneState:
         armed=False,
         in_air=False,
         flight_mode="HOLD",
-        position_ned=(north, east, 0.0),
+        field_ned=(north, east, 0.0),
         relative_altitude_m=0.0,
         latitude_deg=47.4,
         longitude_deg=8.5,
@@ -241,7 +241,7 @@ def test_summon_and_circle_need_a_flying_drone_with_a_position() -> None:
     assert hold(g, "summon", drone=on_ground()) == []
     assert hold(g, "circle", drone=None, start=5.0) == []
     blind = flying()
-    blind.position_ned = None
+    blind.field_ned = None
     assert hold(g, "summon", drone=blind, start=10.0) == []
     assert g.counters["not in the air"] == 1
     assert g.counters["no position"] == 2

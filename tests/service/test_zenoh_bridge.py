@@ -42,13 +42,14 @@ def test_published_joints_become_published_and_queryable_behaviours(model):
         with zenoh.open(make_config(connect=[endpoint])) as tracker:
             subscriber = tracker.declare_subscriber(keys.behaviour("alice"), on_behaviour)
             track, _ = scripted_session(("take_off",), random_state=2)
-            publisher = tracker.declare_publisher(keys.joints("alice"))
+            block = zenoh.CongestionControl.BLOCK  # a test must not lose frames to its burst
+            publisher = tracker.declare_publisher(keys.joints("alice"), congestion_control=block)
             assert wait_for_subscriber(publisher, 10.0)
             for seq, (t, frame) in enumerate(zip(track.times, track.positions, strict=True)):
                 publisher.put(encode_frame(t, frame, seq))
             # Bad input on the same stream: malformed JSON, NaN joints, a bad user key.
             publisher.put(b"{not json")
-            tracker.put("pantomime/bad user/joints", b"{}")
+            tracker.put("pantomime/bad user/joints", b"{}", congestion_control=block)
             publisher.put(encode_frame(track.times[-1] + 1, np.full((11, 3), np.nan)))
             assert poll_until(lambda: hub.metrics.frames_in == track.n_frames + 3)
             assert poll_until(lambda: any(m["behaviour"] == "take_off" for m in received))

@@ -15,14 +15,24 @@ def vehicle(**autopilot) -> SimulatedVehicle:
     return SimulatedVehicle(VehicleConfig(autopilot=config))
 
 
+def advance_until(v: SimulatedVehicle, done, limit: float) -> float:
+    """Simulated seconds until ``done(v)``; fails after ``limit``."""
+    start = v.time
+    while not done(v):
+        v.advance(0.05)
+        assert v.time - start < limit, f"not within {limit} simulated s"
+    return v.time - start
+
+
 def flying(height: float = 5.0, **autopilot) -> SimulatedVehicle:
     v = vehicle(**autopilot)
     v.advance(0.3)
     assert v.autopilot.arm().result == Result.ACCEPTED
     assert v.autopilot.takeoff(height).result == Result.ACCEPTED
-    v.advance(3.0 + height / 1.2)
+    advance_until(v, lambda v: abs(v.state.height - height) < 0.05, 30.0)
+    v.advance(1.0)
     assert v.autopilot.mode is FlightMode.HOLD
-    assert v.state.height == pytest.approx(height, abs=0.2)
+    assert v.state.height == pytest.approx(height, abs=0.1)
     return v
 
 
@@ -49,13 +59,24 @@ def test_takeoff_hold_land_and_disarm_by_landing():
     assert math.hypot(*v.state.position[:2]) < 0.05  # holds its spot
     assert ap.land().result == Result.ACCEPTED
     assert ap.mode is FlightMode.LAND and ap.landed_state is LandedState.LANDING
-    v.advance(7.0)  # 4 m at 0.7 m/s
-    assert ap.landed and ap.armed
+    advance_until(v, lambda v: v.autopilot.landed, 15.0)  # 3 m at 0.7, the last at 0.3 m/s
+    assert ap.armed
     v.advance(2.5)
     assert not ap.armed  # disarmed 2 s after touchdown
     assert ap.mode is FlightMode.HOLD
     assert "Disarmed by landing" in texts(v)
     assert v.state.on_ground and v.state.height == 0.0
+
+
+def test_takeoff_hands_over_to_hold_short_of_the_altitude_as_px4_does():
+    v = vehicle()
+    v.advance(0.3)
+    v.autopilot.arm()
+    v.autopilot.takeoff(3.0)
+    advance_until(v, lambda v: v.autopilot.mode is FlightMode.HOLD, 20.0)
+    assert v.state.height == pytest.approx(2.25, abs=0.1)  # PX4 SITL: Hold at 2.25 of 3 m
+    creep = advance_until(v, lambda v: v.state.height > 2.7, 20.0)
+    assert creep > 3.0  # the rest is climbed slowly in Hold
 
 
 def test_takeoff_while_disarmed_waits_for_arming():
@@ -65,8 +86,7 @@ def test_takeoff_while_disarmed_waits_for_arming():
     v.advance(1.0)
     assert v.autopilot.mode is FlightMode.TAKEOFF and v.state.height == 0.0
     v.autopilot.arm()
-    v.advance(5.0)
-    assert v.state.height == pytest.approx(3.0, abs=0.2)
+    advance_until(v, lambda v: v.state.height > 2.9, 15.0)
 
 
 def test_auto_disarm_when_armed_on_the_ground_without_takeoff():
@@ -94,7 +114,9 @@ def test_goto_orbit_and_return_to_launch():
         v.advance(0.1)
         radii.append(math.hypot(v.state.position[0] - 12.0, v.state.position[1] + 2.0))
     assert min(radii) > 3.7 and max(radii) < 4.3
-    assert math.hypot(*v.state.velocity[:2]) == pytest.approx(2.0, abs=0.2)
+    # PX4 flies an orbit slower than asked (orbit_speed_as_flown)
+    flown = 2.0 * ap.config.orbit_speed_as_flown
+    assert math.hypot(*v.state.velocity[:2]) == pytest.approx(flown, abs=0.2)
     assert ap.return_to_launch().result == Result.ACCEPTED
     v.advance(60.0)
     assert not ap.armed and ap.landed
@@ -215,12 +237,12 @@ def test_low_battery_lands_and_prevents_arming():
     v.advance(0.3)
     v.autopilot.arm()
     v.autopilot.takeoff(3.0)
-    v.advance(6.0)
+    v.advance(10.0)
     v.state.battery_charge = 0.069  # as if the pack ran down
     v.advance(0.1)
     assert v.autopilot.mode is FlightMode.LAND
     assert "Critical battery level! Landing" in texts(v)
-    v.advance(10.0)
+    v.advance(20.0)
     assert v.autopilot.landed and not v.autopilot.armed
     assert v.autopilot.arm().result == Result.DENIED
     assert "Arming denied: battery critically low" in texts(v)

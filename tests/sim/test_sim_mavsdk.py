@@ -39,8 +39,13 @@ def test_full_flight_arm_takeoff_hold_goto_offboard_orbit_land_disarm(port):
             await act.takeoff()
             await wait_for(tel.subscribe_flight_mode(), lambda m: m == FlightMode.TAKEOFF, 5)
             await wait_for(tel.subscribe_flight_mode(), lambda m: m == FlightMode.HOLD, 20)
+            # As PX4: Takeoff hands over to Hold short of the altitude (at 3 of 4 m here),
+            # and Hold climbs the rest slowly.
             position = await tel.position()
-            assert position.relative_altitude_m == pytest.approx(4.0, abs=0.25)
+            assert 2.8 < position.relative_altitude_m < 3.9
+            await wait_for(
+                tel.subscribe_position(), lambda p: abs(p.relative_altitude_m - 4.0) < 0.1, 30
+            )
             assert await tel.in_air()
 
             await act.hold()
