@@ -21,6 +21,7 @@ MODULES = (
     "eval_bench",
     "sim_bench",
     "service_bench",
+    "tracker_pose_bench",
 )
 
 
