@@ -176,25 +176,36 @@ def timing_rows(model, cv_model, tracks, command) -> list[dict]:
     sequences = test_sequences(model, tracks[:4], "virtual", FRAMES)
     frames = [m for ms, _ in sequences for m in ms]
 
-    def per_frame(factory) -> float:
-        costs = []
+    truth = np.concatenate([joints for _, joints in sequences])
+
+    def per_frame(factory) -> tuple[float, np.ndarray]:
+        """Median ms per frame, and the first run's neck-relative errors (m)."""
+        costs, errors = [], None
         for repeat in range(5):
             estimator = factory(repeat)
+            poses = []
             start = time.perf_counter()
             for measurement in frames:
-                estimator.step(measurement)
+                poses.append(estimator.step(measurement))
             costs.append((time.perf_counter() - start) / len(frames) * 1e3)
-        return float(np.median(costs))
+            if errors is None:
+                joints = np.stack([pose.joints for pose in poses])
+                moved = (joints - joints[:, _NECK : _NECK + 1]) - (
+                    truth - truth[:, _NECK : _NECK + 1]
+                )
+                errors = np.linalg.norm(moved, axis=2)
+        assert errors is not None
+        return float(np.median(costs)), errors
 
     sigma = NOISE.sigma
     rows = []
     with threadpool_limits(1):
-        cv = per_frame(lambda i: ConstantVelocityEstimator(cv_model, model.intrinsics))
-        prior = per_frame(lambda i: PriorOnlyEstimator(model, measurement_noise=sigma))
+        cv, _ = per_frame(lambda i: ConstantVelocityEstimator(cv_model, model.intrinsics))
+        prior, _ = per_frame(lambda i: PriorOnlyEstimator(model, measurement_noise=sigma))
         rows.append(_row("step cost, constant-velocity Kalman (peer)", cv, "ms/frame", command))
         rows.append(_row("step cost, GMM prior without dynamics", prior, "ms/frame", command))
         for particles in PARTICLE_COUNTS:
-            cost = per_frame(
+            cost, errors = per_frame(
                 lambda i, p=particles: ThesisPoseEstimator(
                     model, particles=p, random_state=i, measurement_noise=sigma
                 )
@@ -202,6 +213,16 @@ def timing_rows(model, cv_model, tracks, command) -> list[dict]:
             label = f"step cost, thesis filter, {particles} particles per arm"
             rows.append(_row(label, cost, "ms/frame", command))
             rows.append(_row(f"{label} / constant-velocity", cost / cv, "x", command))
+            error = f"{_group_mean(errors, GROUPS['elbows']):.1f} / "
+            error += f"{_group_mean(errors, GROUPS['hands']):.1f}"
+            rows.append(
+                _row(
+                    f"timed frames: thesis filter, {particles} particles, elbows / hands",
+                    error,
+                    "cm neck-relative",
+                    command,
+                )
+            )
     rows.append(_row("frames timed per run", len(frames), "frames", command))
     return rows
 

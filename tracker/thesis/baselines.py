@@ -14,7 +14,8 @@
     model, so the 3D comes from fixed geometry, our documented choice:
 
     * depth of the body from scale: ``z = f L / |head - neck|`` (filtered pixels), with
-      ``L`` the training people's median head-neck length;
+      ``L`` the training views' median of ``|head - neck| z / f`` (the head-neck length
+      as a camera sees it, foreshortening included);
     * every joint at that depth plus its mean depth offset from the neck in the training
       views; head and hands at their tracked pixels, reprojected;
     * neck to shoulders and torso: the mean training offsets in the camera frame;
@@ -65,7 +66,9 @@ class ConstantVelocityModel:
         Seconds per training frame.
     offsets : array (len(JOINTS), 3)
         Mean camera-frame offset of each joint from the neck, metres.
-    head_neck, upper_arm, forearm, wrist_hand : float
+    head_neck : float
+        Median head-neck length as the training views see it, metres.
+    upper_arm, forearm, wrist_hand : float
         Median lengths, metres.
     """
 
@@ -88,12 +91,20 @@ def fit_constant_velocity(
     one random virtual camera (the same ranges the pose model is trained with)."""
     accelerations: dict[str, list[np.ndarray]] = {name: [] for name in POINTS}
     offsets, periods = [], []
-    lengths: dict[str, list[np.ndarray]] = {"head_neck": [], "upper": [], "fore": [], "hand": []}
+    lengths: dict[str, list[np.ndarray]] = {
+        "seen_head_neck": [],
+        "upper": [],
+        "fore": [],
+        "hand": [],
+    }
     for track in tracks:
         positions = person_frame(track.positions)
         R, t = cameras.sample(np.nanmedian(positions[:, _J["torso"]], axis=0)[None], rng)
         R, t = np.repeat(R, len(positions), 0), np.repeat(t, len(positions), 0)
-        pixels, _ = project_many(positions, intrinsics.matrix, R, t)
+        pixels, depth = project_many(positions, intrinsics.matrix, R, t)
+        # the head-neck length as the camera sees it (foreshortened), in metres
+        seen = np.linalg.norm(pixels[:, _J["head"]] - pixels[:, _J["neck"]], axis=1)
+        lengths["seen_head_neck"].append(seen * depth[:, _J["neck"]] / intrinsics.fx)
         camera_frame = np.einsum("nij,nkj->nki", R, positions) + t[:, None]
         offsets.append(camera_frame - camera_frame[:, _J["neck"] : _J["neck"] + 1])
         step = np.diff(track.times)
@@ -104,7 +115,6 @@ def fit_constant_velocity(
             second = np.diff(pixels[:, _J[name]], n=2, axis=0)[regular]
             accelerations[name].append(second[np.isfinite(second).all(axis=1)])
         for key, (a, b) in {
-            "head_neck": ("head", "neck"),
             "upper": ("shoulder_left", "elbow_left"),
             "fore": ("elbow_left", "wrist_left"),
             "hand": ("wrist_left", "hand_left"),
@@ -117,7 +127,7 @@ def fit_constant_velocity(
         },
         frame_period=float(np.median(periods)),
         offsets=np.nanmean(np.concatenate(offsets), axis=0),
-        head_neck=median["head_neck"],
+        head_neck=median["seen_head_neck"],
         upper_arm=median["upper"],
         forearm=median["fore"],
         wrist_hand=median["hand"],

@@ -3,8 +3,9 @@
 :class:`ThesisPoseEstimator` is the thesis's tracker: for each arm (:mod:`.layout`) a
 mixture Kalman filter (:mod:`.mkf`) over the OU mixture of a :class:`.model.PoseModel`,
 measuring head, neck and that arm's hand ``(u, v)``; 3D by reprojection (:mod:`.projection`)
-of each joint's tracked pixels and depth. The baselines of :mod:`.baselines` share the
-frame handling of :class:`PoseEstimator`.
+of each joint's tracked pixels and depth. By default the unmeasured joints are read from
+the GMM prior given the filtered measured ones (``readout``, see the class). The baselines
+of :mod:`.baselines` share the frame handling of :class:`PoseEstimator`.
 
 Measurement model
 -----------------

@@ -8,7 +8,8 @@ motion model of :mod:`.ou`:
 2. **static poses** (every ``frame_stride``-th frame) are thinned to even coverage by
    Poisson disk subsampling (radius ``coverage_radius`` metres RMS per joint, mid-spine
    relative), then each kept pose is retargeted to ``views_per_pose`` random bodies, each
-   seen by its own random virtual camera;
+   seen by its own random virtual camera (at most ``max_states`` of these views, drawn at
+   random, go on: EM's time grows with them);
 3. the **PCA subspace** (``subspace_dim``) and the **GMM** (components by BIC over
    ``components``) are fitted to those states;
 4. **consecutive pairs** (frames one period apart, at most ``max_pairs``, drawn at random)
@@ -29,6 +30,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits  # scikit-learn's own dependency
 
 from recogniser.track import JointTrack
 from tracker.body import CameraIntrinsics
@@ -60,8 +62,9 @@ class TrainingConfig:
     frame_stride: int = 2
     coverage_radius: float = 0.03
     views_per_pose: int = 3
+    max_states: int = 40_000
     max_pairs: int = 60_000
-    max_iter: int = 200
+    max_iter: int = 100
     cameras: CameraSampler = field(default_factory=CameraSampler)
     scales: BodyScales = field(default_factory=BodyScales)
     intrinsics: CameraIntrinsics = field(default_factory=CameraIntrinsics)
@@ -75,6 +78,7 @@ class TrainingConfig:
             frame_stride=4,
             coverage_radius=0.05,
             views_per_pose=1,
+            max_states=5000,
             max_pairs=4000,
             max_iter=50,
         )
@@ -110,7 +114,16 @@ def train_model(
         With ``info`` recording the subjects, the settings, the BIC of every count tried,
         the sample counts and the seconds taken.
     """
-    config = config or TrainingConfig()
+    # One thread: EM on 12-dimensional points gains nothing from BLAS threads and loses
+    # tenfold when the cores are shared (a 26k-point, 35-component fit: 3.3 s on one
+    # thread, 33 s on two, on this 2-core machine with other work running).
+    with threadpool_limits(limits=1):
+        return _train(
+            data, config or TrainingConfig(), random_state, subjects, limit_per_subject, log
+        )
+
+
+def _train(data, config, random_state, subjects, limit_per_subject, log) -> PoseModel:
     say = log or (lambda line: None)
     started = time.perf_counter()
     rng = np.random.default_rng(random_state)
@@ -136,6 +149,8 @@ def train_model(
     views = np.repeat(kept, config.views_per_pose, axis=0)
     views = retarget(views, config.scales.sample(len(views), rng))
     (states,) = project_arms(views, K, depth_scale, config.cameras, rng, image_size=image)
+    if len(states) > config.max_states:  # EM's cost grows with the states; coverage is kept
+        states = states[rng.choice(len(states), config.max_states, replace=False)]
     subspace = fit_subspace(states, config.subspace_dim)
     coordinates = subspace.project(states)
     say(

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import tracker.thesis
 
-ALLOWED = {"numpy", "scipy", "sklearn", "recogniser", "tracker"}
+# threadpoolctl: installed by scikit-learn (its dependency), used to train on one thread
+ALLOWED = {"numpy", "scipy", "sklearn", "threadpoolctl", "recogniser", "tracker"}
 ALLOWED_TRACKER = {"tracker.body", "tracker.importers", "tracker.thesis"}
 
 
