@@ -36,7 +36,8 @@ the pose is :meth:`BodyPose.lost` and the filters restart at the next face. In b
 the filters coast on the motion model (state ``"coasting"``). An arm whose hand has not
 been measured for ``arm_lost_after`` seconds (or ever) reports its elbow, wrist and hand as
 NaN: the model's guess is not a measurement, and the recogniser must not gesture with it.
-Time running backwards restarts the filters.
+Time running backwards restarts the filters, and so does a numerically broken filter
+(the frame is reported lost).
 """
 
 from __future__ import annotations
@@ -136,7 +137,14 @@ class PoseEstimator:
         for side in SIDES:
             if points[f"hand_{side}"] is not None:
                 self._last_hand[side] = time
-        camera_joints, model_pixels = self._estimate(dt, points)
+        try:
+            camera_joints, model_pixels = self._estimate(dt, points)
+        except (FloatingPointError, np.linalg.LinAlgError):
+            # numerically broken state (never seen in the benchmark): start again rather
+            # than crash the tracker or publish invented joints
+            self.reset()
+            self._lost = True
+            return BodyPose.lost(time, "lost")
         for side in SIDES:
             if time - self._last_hand[side] > self.arm_lost_after:
                 camera_joints[_ARM_ONLY_OF[side]] = np.nan

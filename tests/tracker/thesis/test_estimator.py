@@ -184,3 +184,15 @@ def test_the_kinects_own_view_projects_the_recording(msrc12):
     assert np.allclose(viewed.joints, track.positions, equal_nan=True)
     head = viewed.pixels[:, J["head"]]
     assert np.nanmedian(head[:, 1]) < 240  # the head is in the upper half of the picture
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered")  # the NaN planted below
+def test_a_broken_filter_loses_one_frame_and_recovers(small_model, held_out):
+    measurements, _ = held_out
+    estimator = ThesisPoseEstimator(small_model, particles=10, random_state=0)
+    _run(estimator, measurements[:5])
+    estimator.filters["right"].covariances[:] = np.nan  # as if the arithmetic had failed
+    pose = estimator.step(measurements[5])
+    assert not pose.tracked and pose.state == "lost" and np.isnan(pose.joints).all()
+    assert all(p.tracked for p in _run(estimator, measurements[6:12]))
+    assert np.isfinite(estimator.filters["right"].covariances).all()
