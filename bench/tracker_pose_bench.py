@@ -26,7 +26,7 @@ Protocol (all in one run, every method on the same measurements):
 
 Run: ``python -m bench.tracker_pose_bench [--quick]`` (``--quick``: a smaller model and one
 sequence per test person). ``--tuning`` instead fits on p01-p10 and tests on p11-p15: the
-split the readout and the settings were chosen on.
+split the readout and the cap on EM's states were chosen on.
 """
 
 from __future__ import annotations

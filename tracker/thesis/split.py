@@ -7,9 +7,11 @@ recogniser holds the same people out of both. Each half has all 12 gestures (178
 356 sequences are training). The numbering carries no order that could bias it: people
 were numbered as recorded and every half mixes the instruction modalities.
 
-Choices that could move the benchmark (subspace size, component range, coverage radius,
-camera ranges) were made by fitting on p01-p10 and checking on p11-p15
-(:data:`TUNING_FIT`, :data:`TUNING_CHECK`): the test people informed none of them.
+The choices made by looking at results (the estimator's readout, the cap on EM's states)
+were made by fitting on p01-p10 and checking on p11-p15 (:data:`TUNING_FIT`,
+:data:`TUNING_CHECK`; ``python -m bench.tracker_pose_bench --tuning``); the others (camera
+and body ranges, coverage radius, subspace size, component range) were set beforehand and
+are argued where they are defined. The test people informed none of them.
 
 This module reads the dataset's files (through :func:`tracker.importers.load_msrc12`); the
 rest of :mod:`tracker.thesis` is numeric.

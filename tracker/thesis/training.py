@@ -17,9 +17,9 @@ motion model of :mod:`.ou`:
    subspace, and give each component's ML rate ``g_k`` (weighted by the GMM's
    responsibilities for the earlier pose) and the switching's ``stay``.
 
-Defaults build the model from MSRC-12's training people in about a minute on one core
-(``bench/tracker_pose_bench.py`` measures it); :meth:`TrainingConfig.small` builds a rough
-one in seconds, for tests.
+Defaults build the model from MSRC-12's training people in about a minute and a half on
+one core (``bench/tracker_pose_bench.py`` measures it: 82 s); :meth:`TrainingConfig.small`
+builds a rough one in seconds, for tests.
 """
 
 from __future__ import annotations
