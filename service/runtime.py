@@ -71,6 +71,7 @@ class Service:
                 DroneSettings(
                     takeoff_height_m=settings.takeoff_height_m,
                     orbit_radius_m=settings.orbit_radius_m,
+                    field_origin=settings.field_origin,
                 ),
             )
         self.started = time.time()

@@ -44,6 +44,9 @@ class ServiceSettings(BaseSettings):
     geofence_radius_m: float = Field(20.0, gt=0)
     summon_stop_distance_m: float = Field(2.0, ge=0.5)
     user_position_ned: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # The field frame's origin (latitude, longitude, altitude AMSL); None: the first home
+    # the vehicle reports (service.frames)
+    field_origin: tuple[float, float, float] | None = None
 
 
 def load_settings(path: str | Path | None = None, **overrides) -> ServiceSettings:
