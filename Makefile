@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed-stamp
 BLAZEPOSE_VENV  := .venv-blazepose
 BLAZEPOSE_STAMP := $(BLAZEPOSE_VENV)/.installed-stamp
 
-.PHONY: install test lint demo bench clean blazepose
+.PHONY: install test lint demo bench clean blazepose browser
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -28,6 +28,13 @@ $(BLAZEPOSE_STAMP):
 	touch $(BLAZEPOSE_STAMP)
 
 blazepose: $(BLAZEPOSE_STAMP)
+
+# Chromium for the console's browser tests (tests/service/test_console.py), from Debian's
+# packages: Playwright drives it, and never downloads a browser of its own. Needs root.
+browser:
+	@command -v chromium >/dev/null || { apt-get update -qq && \
+		DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
+	@chromium --version
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

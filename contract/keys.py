@@ -6,6 +6,9 @@
 ``pantomime/<user>/behaviour`` get  a queryable answers with the user's current decision
 ``pantomime/*/behaviour`` get       ... or every tracked user's
 ``pantomime/control/stop``          any put here stops the drone (hover, gesture control off)
+``pantomime/<user>/view``           optional: a tracker's annotated camera frame, one JPEG
+                                    (the raw bytes, at most :data:`MAX_VIEW_BYTES`), for
+                                    the operator's console
 ==================================  =========================================================
 
 ``<user>`` is a single key chunk: letters, digits, ``_`` and ``-`` only, so that it can
@@ -21,7 +24,14 @@ _USER = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 
 ALL_JOINTS = f"{PREFIX}/*/joints"
 ALL_BEHAVIOURS = f"{PREFIX}/*/behaviour"
+ALL_VIEWS = f"{PREFIX}/*/view"
 STOP = f"{PREFIX}/control/stop"
+
+MAX_VIEW_BYTES = 1 << 20
+"""The largest annotated frame a tracker may put on ``pantomime/<user>/view`` (1 MiB: a
+640x480 JPEG at quality 80 is ~40 kB); the service drops larger ones."""
+JPEG_MAGIC = b"\xff\xd8\xff"
+"""How every JPEG starts (SOI then a marker): a view payload that does not is dropped."""
 
 
 def check_user(user: str) -> str:
@@ -39,6 +49,10 @@ def joints(user: str) -> str:
 
 def behaviour(user: str) -> str:
     return f"{PREFIX}/{check_user(user)}/behaviour"
+
+
+def view(user: str) -> str:
+    return f"{PREFIX}/{check_user(user)}/view"
 
 
 def user_of(key: str) -> str | None:

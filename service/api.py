@@ -1,8 +1,12 @@
-"""REST for dashboards and operators (FastAPI; OpenAPI docs at ``/docs``).
+"""REST for dashboards and operators (FastAPI; OpenAPI docs at ``/docs``), and the
+operator's console (``/console/``, :mod:`service.console`).
 
 Read-only endpoints are open; endpoints that change anything (take control, enable gesture
-control, stop, land now) need ``Authorization: Bearer <token>`` with the configured token,
-and refuse every request when no token is configured. The app is built by
+control, land now) need ``Authorization: Bearer <token>`` with the configured token, and
+refuse every request when no token is configured. The stop needs no token: it only ever
+makes the drone safer (gesture control off, brake and hold; it never cancels a land), and
+whoever sees the drone misbehave must be able to stop it without looking for a token, as a
+put on the Zenoh stop key always could (``docs/safety.md``). The app is built by
 :func:`create_app` around a running :class:`service.runtime.Service`, never at import.
 """
 
@@ -15,14 +19,18 @@ from dataclasses import asdict
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, FastAPI, Header, HTTPException, Path, Query, Request
-from fastapi.responses import StreamingResponse
+from fastapi.responses import RedirectResponse, Response, StreamingResponse
+from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel
 
 from contract.keys import check_user
 from contract.payload import decision_to_dict
 
+from .console import ASSETS
 from .runtime import Service
 from .types import Action, Intent
+
+RECONNECT_MS = 1000  # how soon a browser's EventSource reconnects after the stream breaks
 
 UserId = Annotated[str, Path(pattern=r"^[A-Za-z0-9_-]{1,64}$", description="tracked user id")]
 
@@ -123,20 +131,41 @@ def commands(service: ServiceDep) -> dict:
     return {"intents": list(service.intents), "commands": sent}
 
 
+@read.get("/view/{user}")
+def view(user: UserId, service: ServiceDep) -> Response:
+    """The newest annotated camera frame a tracker put for ``user`` (JPEG)."""
+    latest = service.view(user)
+    if latest is None:
+        raise HTTPException(404, f"no annotated frame from a tracker for user {user!r}")
+    sequence, jpeg = latest
+    headers = {"Cache-Control": "no-store", "X-Sequence": str(sequence)}
+    return Response(jpeg, media_type="image/jpeg", headers=headers)
+
+
+def _sse(event: dict) -> str:
+    return f"event: {event['type']}\ndata: {json.dumps(event, default=str)}\n\n"
+
+
 @read.get("/events")
 async def events(request: Request, service: ServiceDep) -> StreamingResponse:
-    """Server-sent events: every decision and intent, live, for dashboards."""
+    """Server-sent events, live: first a ``hello`` (the state to start from), then
+    decisions, intents, refusals, commands, status, skeletons and views
+    (:mod:`service.runtime` lists them; ``docs/console.md`` their fields)."""
     queue = service.listen()
 
     async def stream():
         try:
+            yield f"retry: {RECONNECT_MS}\n\n"
+            yield _sse(service.snapshot())
             while not await request.is_disconnected():
                 try:
                     event = await asyncio.wait_for(queue.get(), timeout=1.0)
                 except TimeoutError:
                     yield ": keep-alive\n\n"
                     continue
-                yield f"event: {event['type']}\ndata: {json.dumps(event, default=str)}\n\n"
+                if event is None:  # the service is shutting down
+                    break
+                yield _sse(event)
         finally:
             service.unlisten(queue)
 
@@ -171,9 +200,10 @@ def gesture_control(body: GestureControl, service: ServiceDep, _: Operator) -> d
 
 
 @control.post("/stop")
-def stop(service: ServiceDep, source: Operator) -> dict:
-    """Stop: gesture control off and the drone holds where it is."""
-    return asdict(service.stop(source))
+def stop(service: ServiceDep) -> dict:
+    """Stop (no token needed): gesture control off, the drone brakes and holds where it is;
+    a land under way goes on (nothing cancels a land)."""
+    return asdict(service.stop("rest"))
 
 
 @control.post("/land")
@@ -193,4 +223,10 @@ def create_app(service: Service) -> FastAPI:
     app.state.service = service
     app.include_router(read)
     app.include_router(control)
+
+    @app.get("/", include_in_schema=False)
+    def home() -> RedirectResponse:
+        return RedirectResponse("/console/")
+
+    app.mount("/console", StaticFiles(directory=ASSETS, html=True), name="console")
     return app

@@ -158,11 +158,20 @@ class Drone:
     url : str
         MAVSDK connection URL, e.g. ``"udpin://0.0.0.0:14540"``.
     settings : DroneSettings, optional
+    on_command : callable, optional
+        Called on the event loop with each :class:`~service.types.CommandRecord` as it is
+        made (the console's command log); it must return at once.
     """
 
-    def __init__(self, url: str, settings: DroneSettings | None = None):
+    def __init__(
+        self,
+        url: str,
+        settings: DroneSettings | None = None,
+        on_command: Callable[[CommandRecord], None] | None = None,
+    ):
         self.url = url
         self.settings = settings if settings is not None else DroneSettings()
+        self.on_command = on_command
         self._link = VehicleLink(url, self.settings.command_timeout_s, self.settings.field_origin)
         self._state = self._link.state
         self._records: deque[CommandRecord] = deque(maxlen=self.settings.history)
@@ -187,6 +196,16 @@ class Drone:
     def field(self) -> FieldFrame | None:
         """The field frame, once its origin is known."""
         return self._link.field
+
+    @property
+    def running(self) -> Intent | None:
+        """The intent being carried out, if any."""
+        return self._running.intent if self._running is not None else None
+
+    @property
+    def waiting(self) -> Intent | None:
+        """The intent that runs next, if any (at most one waits)."""
+        return self._waiting.intent if self._waiting is not None else None
 
     @property
     def commands(self) -> list[CommandRecord]:
@@ -323,7 +342,13 @@ class Drone:
         self._record(request, why, time.time() - request.requested)
 
     def _record(self, request: _Request, result: str, duration: float) -> None:
-        self._records.append(CommandRecord(request.requested, request.intent, result, duration))
+        record = CommandRecord(request.requested, request.intent, result, duration)
+        self._records.append(record)
+        if self.on_command is not None:
+            try:
+                self.on_command(record)
+            except Exception:  # a listener's bug must never stop the worker
+                log.exception("drone: on_command raised for %s", record)
 
     async def _execute(self, intent: Intent) -> None:
         if not self._link.ready:

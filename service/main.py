@@ -11,6 +11,7 @@ import asyncio
 import contextlib
 import logging
 import signal
+import socket
 import sys
 from collections.abc import AsyncIterator
 
@@ -49,7 +50,16 @@ async def serving(settings: ServiceSettings, **service_args) -> AsyncIterator[tu
             yield service, f"http://{host}:{port}"
         finally:
             server.should_exit = True
+            service.end_listeners()  # open event streams end, or the server waits on them
             await task
+
+
+def console_url(url: str, host: str) -> str:
+    """The console's address for a person: a wildcard bind is reached on any address of
+    this machine, so name the machine instead of 0.0.0.0."""
+    if host in ("0.0.0.0", "::"):
+        url = url.replace(f"//{host}:", f"//{socket.gethostname()}:", 1)
+    return f"{url}/console/"
 
 
 async def main(settings: ServiceSettings, stop: asyncio.Event | None = None) -> None:
@@ -62,6 +72,7 @@ async def main(settings: ServiceSettings, stop: asyncio.Event | None = None) -> 
     async with serving(settings) as (service, url):
         drone = settings.drone_url or "no vehicle"
         print(f"pantomime service: REST {url} (docs {url}/docs), drone {drone}", flush=True)
+        print(f"operator's console: open {console_url(url, settings.host)}", flush=True)
         print(
             f"gesture control {'ON' if service.gate.enabled else 'off'}; "
             f"control token {'set' if settings.token else 'NOT set: control endpoints refuse'}",

@@ -5,12 +5,33 @@ turns them into decisions there. Everything after that, the safety gate, the dro
 (MAVSDK, asyncio) and the live event stream, runs on one asyncio loop: decisions are handed
 over with ``call_soon_threadsafe``, so the gate's state is only touched from the loop.
 A stop (REST or Zenoh) goes the same way and always reaches the drone.
+
+The live event stream (:meth:`Service.listen`, served as ``GET /events``, read by the
+operator's console): one bounded queue per listener, filled on the loop; a full queue loses
+its oldest event, so a slow browser never holds the service up. Event types (each a dict
+with ``"type"``; ``docs/console.md`` has their fields and measured rates):
+
+=============  ============================================================================
+``decision``   every decision of every user (one a ``hop``, 10 a second per user)
+``intent``     every intent handed to the drone
+``refusal``    every decision the safety gate refused, with its :class:`~service.types.Refusal`
+``command``    every :class:`~service.types.CommandRecord` the drone adapter makes (the acks)
+``status``     :data:`STATUS_HZ` a second: drone state, running/waiting intent, control, streams
+``skeleton``   a user's joints, decimated to :data:`SKELETON_HZ` a second per user
+``view``       a tracker put an annotated frame (``GET /view/<user>``), at most
+               :data:`VIEW_HZ` a second per user
+=============  ============================================================================
+
+Skeletons, views and status snapshots are made only while someone listens: the per-frame
+cost with nobody listening is one truth test, with a listener one clock read per frame
+and one JSON decode per skeleton sent.
 """
 
 from __future__ import annotations
 
 import asyncio
 import logging
+import threading
 import time
 from collections import deque
 from dataclasses import asdict
@@ -18,21 +39,27 @@ from typing import Any
 
 import numpy as np
 
-from contract.payload import decision_to_dict
+from contract import keys
+from contract.payload import PayloadError, decision_to_dict, decode_frame
 from contract.session import make_config
+from recogniser.joints import JOINTS
 from recogniser.model import BehaviourModel
 from recogniser.pipeline import RecogniserConfig
-from recogniser.types import Decision
+from recogniser.types import NO_GESTURE, Decision
 
 from .drone import Drone, DroneSettings
 from .hub import StreamHub
 from .library import train
 from .safety import SafetyGate, SafetySettings
 from .settings import ServiceSettings
-from .types import Intent
+from .types import CommandRecord, Intent
 from .zenoh_bridge import ZenohBridge
 
 TICK_S = 0.2  # how often stalled streams are checked
+STATUS_HZ = 10.0  # status snapshots a second on the live stream (the console's drone view)
+SKELETON_HZ = 10.0  # skeleton events a second per user (frames come at 30 a second)
+VIEW_HZ = 10.0  # annotated-frame notices a second per user, at most
+QUEUE_SIZE = 1000  # events a listener may lag behind before it loses the oldest
 
 log = logging.getLogger(__name__)
 
@@ -73,6 +100,7 @@ class Service:
                     orbit_radius_m=settings.orbit_radius_m,
                     field_origin=settings.field_origin,
                 ),
+                on_command=self._command_done,
             )
         self.started = time.time()
         # Wall seconds from a decision's arrival to the intent being handed to the drone.
@@ -82,6 +110,13 @@ class Service:
         self._loop: asyncio.AbstractEventLoop | None = None
         self._bridge: ZenohBridge | None = None
         self._tick: asyncio.Task | None = None
+        self._status: asyncio.Task | None = None
+        # Per user: when the next skeleton / view notice is due (monotonic), and the views.
+        self._skeleton_due: dict[str, float] = {}
+        self._view_due: dict[str, float] = {}
+        self._views: dict[str, tuple[int, bytes]] = {}  # user -> (sequence number, JPEG)
+        self._views_lock = threading.Lock()  # Zenoh threads write, the loop reads
+        self.views_dropped = 0
 
     async def __aenter__(self) -> Service:
         self._loop = asyncio.get_running_loop()
@@ -91,15 +126,22 @@ class Service:
             self.settings.zenoh_mode, self.settings.zenoh_listen, self.settings.zenoh_connect
         )
         self._bridge = ZenohBridge(
-            self.hub, zenoh_config, on_decision=self._from_zenoh, on_stop=self._stop_from_zenoh
+            self.hub,
+            zenoh_config,
+            on_decision=self._from_zenoh,
+            on_stop=self._stop_from_zenoh,
+            on_frame=self._frame_from_zenoh,
+            on_view=self._view_from_zenoh,
         )
         self._bridge.__enter__()
         self._tick = asyncio.create_task(self._watch_streams())
+        self._status = asyncio.create_task(self._report_status())
         return self
 
     async def __aexit__(self, *exc) -> None:
-        if self._tick is not None:
-            self._tick.cancel()
+        for task in (self._tick, self._status):
+            if task is not None:
+                task.cancel()
         if self._bridge is not None:
             self._bridge.__exit__(None, None, None)
         if self.drone is not None:
@@ -137,6 +179,17 @@ class Service:
             self._request(intent)
             if arrived is not None:
                 self.intent_latency_s.append(time.monotonic() - arrived)
+        elif self._listeners:  # every None from the gate is a counted refusal
+            refusal = self.gate.last_refusal
+            self._publish(
+                {
+                    "type": "refusal",
+                    "user": user,
+                    "refusal": refusal.value if refusal is not None else None,
+                    "behaviour": decision.behaviour,
+                    "time": decision.time,
+                }
+            )
         return intent
 
     def stop(self, source: str) -> Intent:
@@ -166,22 +219,156 @@ class Service:
             if intent is not None:
                 self._request(intent)
 
+    def _frame_from_zenoh(self, user: str, payload: bytes) -> None:
+        """Zenoh thread, every frame: a skeleton event when one is due for ``user``.
+
+        Unlocked on purpose: two Zenoh threads racing here cost at most one extra skeleton.
+        """
+        if not self._listeners or self._loop is None or self._loop.is_closed():
+            return
+        now = time.monotonic()
+        due = self._skeleton_due.get(user, 0.0)
+        if now < due:
+            return
+        # Advance by one period (not from now), so 30 frames/s give 10 skeletons/s, not 7.5;
+        # after a pause, catch up by half a period at most.
+        period = 1.0 / SKELETON_HZ
+        self._skeleton_due[user] = max(due + period, now - period / 2)
+        try:
+            frame = decode_frame(payload)
+        except PayloadError:
+            return  # the hub has counted it
+        joints = {
+            name: None if np.isnan(p).any() else [round(float(c), 3) for c in p]
+            for name, p in zip(JOINTS, frame.positions, strict=True)
+        }
+        event = {
+            "type": "skeleton",
+            "user": user,
+            "time": frame.time,
+            "joints": joints,
+            "user_ned": list(frame.user_ned) if frame.user_ned is not None else None,
+        }
+        self._loop.call_soon_threadsafe(self._publish, event)
+
+    def _view_from_zenoh(self, user: str, payload: bytes) -> None:
+        """Zenoh thread: keep a tracker's annotated frame (a JPEG) and say so, decimated."""
+        with self._views_lock:
+            bad = len(payload) > keys.MAX_VIEW_BYTES or not payload.startswith(keys.JPEG_MAGIC)
+            if bad or (user not in self._views and len(self._views) >= self.settings.max_users):
+                self.views_dropped += 1
+                return
+            sequence = self._views[user][0] + 1 if user in self._views else 1
+            self._views[user] = (sequence, payload)
+        now = time.monotonic()
+        if not self._listeners or now < self._view_due.get(user, 0.0):
+            return
+        self._view_due[user] = now + 1.0 / VIEW_HZ
+        if self._loop is not None and not self._loop.is_closed():
+            event = {"type": "view", "user": user, "sequence": sequence, "bytes": len(payload)}
+            self._loop.call_soon_threadsafe(self._publish, event)
+
+    def view(self, user: str) -> tuple[int, bytes] | None:
+        """The newest annotated frame a tracker put for ``user``: (sequence number, JPEG)."""
+        with self._views_lock:
+            return self._views.get(user)
+
+    def _command_done(self, record: CommandRecord) -> None:
+        """Loop (the drone adapter's worker): one command's result, for the command log."""
+        if self._listeners:
+            self._publish({"type": "command", **asdict(record)})
+
     # -- events out --------------------------------------------------------------------------
 
     def listen(self) -> asyncio.Queue:
-        """A queue of live events (decisions and intents) for one dashboard connection."""
-        queue: asyncio.Queue = asyncio.Queue(maxsize=1000)
+        """A queue of live events (the module docstring lists them) for one listener."""
+        queue: asyncio.Queue = asyncio.Queue(maxsize=QUEUE_SIZE)
         self._listeners.add(queue)
         return queue
 
     def unlisten(self, queue: asyncio.Queue) -> None:
         self._listeners.discard(queue)
 
+    def end_listeners(self) -> None:
+        """Tell every listener the stream is over (a ``None`` in its queue): an open
+        ``/events`` response ends, so the REST server can shut down without waiting on it."""
+        for queue in list(self._listeners):
+            if queue.full():
+                queue.get_nowait()
+            queue.put_nowait(None)
+
     def _publish(self, event: dict) -> None:
         for queue in list(self._listeners):
             if queue.full():  # a slow dashboard loses old events, never blocks the service
                 queue.get_nowait()
             queue.put_nowait(event)
+
+    async def _report_status(self) -> None:
+        """:data:`STATUS_HZ` status events a second while anyone listens (drift-free)."""
+        period = 1.0 / STATUS_HZ
+        due = time.monotonic()
+        while True:
+            due += period
+            now = time.monotonic()
+            if due < now - period:  # the loop was held up: do not burst to catch up
+                due = now
+            await asyncio.sleep(max(0.0, due - now))
+            if self._listeners:
+                self._publish(self.status())
+
+    def status(self) -> dict[str, Any]:
+        """The service at a glance: drone, the intent running and waiting, control, streams."""
+        drone = self.drone
+        running = drone.running if drone is not None else None
+        waiting = drone.waiting if drone is not None else None
+        return {
+            "type": "status",
+            "time": time.time(),
+            "drone": asdict(drone.state) if drone is not None else None,
+            "running": asdict(running) if running is not None else None,
+            "waiting": asdict(waiting) if waiting is not None else None,
+            "control": {"gesture_control": self.gate.enabled, "controller": self.gate.controller},
+            "streams": {user: self.hub.seconds_since_frame(user) for user in self.hub.users()},
+            "refusals": {reason.value: n for reason, n in self.gate.counters.items()},
+        }
+
+    def snapshot(self) -> dict[str, Any]:
+        """What a new listener starts from (the ``hello`` event): settings the console
+        draws with, the current decisions, the recent intents and commands, the status."""
+        s = self.settings
+        decisions = {}
+        for user in self.hub.users():
+            decision = self.hub.current(user)
+            if decision is not None:
+                decisions[user] = decision_to_dict(user, decision, self.hub.user_position(user))
+        commands = self.drone.commands if self.drone is not None else []
+        with self._views_lock:
+            views = {user: sequence for user, (sequence, _) in self._views.items()}
+        return {
+            "type": "hello",
+            "time": time.time(),
+            "started": self.started,
+            "behaviours": list(self.hub.model.classes),
+            "no_gesture": NO_GESTURE,
+            "joints": list(JOINTS),
+            "drone_configured": self.drone is not None,
+            "token_configured": bool(s.token),
+            "settings": {
+                "geofence_radius_m": s.geofence_radius_m,
+                "user_position_ned": list(s.user_position_ned),
+                "max_height_m": s.max_height_m,
+                "min_confidence": s.min_confidence,
+                "orbit_radius_m": s.orbit_radius_m,
+                "summon_stop_distance_m": s.summon_stop_distance_m,
+                "stall_s": s.stall_s,
+            },
+            "rates_hz": {"status": STATUS_HZ, "skeleton": SKELETON_HZ, "view": VIEW_HZ},
+            "decisions": decisions,
+            "views": views,
+            "intents": list(self.intents)[-50:],
+            "commands": [asdict(c) for c in commands[-50:]],
+            "status": self.status(),
+        }
 
     def metrics(self) -> dict[str, Any]:
         latencies = np.array(self.intent_latency_s) * 1e3
@@ -194,6 +381,7 @@ class Service:
             "decisions": hub.decisions,
             "last_error": hub.last_error,
             "intents": len(self.intents),
+            "views_dropped": self.views_dropped,
             "gate_refusals": dict(self.gate.counters),
             "decision_to_intent_ms": {
                 "count": int(latencies.size),

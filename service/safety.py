@@ -162,6 +162,8 @@ class SafetyGate:
         Refusals by reason (see the module docstring).
     failsafes : dict of Failsafe to int
         Hovers from :meth:`on_tick` by cause (``"stalled"``, ``"tracking lost"``).
+    last_refusal : Refusal or None
+        The latest refusal counted: why the :meth:`on_decision` that returned None refused.
     """
 
     def __init__(self, settings: SafetySettings):
@@ -170,6 +172,7 @@ class SafetyGate:
         self.controller: str | None = None
         self.counters: dict[Refusal, int] = {}
         self.failsafes: dict[Failsafe, int] = {}
+        self.last_refusal: Refusal | None = None
         self._runs: dict[str, _Run] = {}
         self._last_reason: dict[str, Reason] = {}
         self._hovered = False  # the failsafe hover went out and the stream has not recovered
@@ -386,6 +389,7 @@ class SafetyGate:
 
     def _count(self, reason: Refusal) -> None:
         self.counters[reason] = self.counters.get(reason, 0) + 1
+        self.last_refusal = reason
 
 
 __all__ = ["ACTION_OF_BEHAVIOUR", "SafetyGate", "SafetySettings"]

@@ -46,3 +46,28 @@ async def poll_until_async(
             return True
         await asyncio.sleep(interval)
     return bool(predicate())
+
+
+# Chromium for the console's browser tests and benchmark (Debian's package, never a browser
+# downloaded by a test tool: this machine reaches package registries only). Without the
+# background-networking flags Chromium keeps calling home, and a closed network refuses it.
+CHROMIUM_PATHS = ("/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome")
+CHROMIUM_ARGS = (
+    "--no-sandbox",  # tests run as root in CI, where Chromium's sandbox refuses to start
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+)
+
+
+def chromium_executable() -> str | None:
+    """The installed Chromium (``make browser`` installs Debian's), or None."""
+    import shutil
+
+    for path in CHROMIUM_PATHS:
+        if shutil.which(path):
+            return path
+    return shutil.which("chromium")

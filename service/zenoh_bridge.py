@@ -22,13 +22,18 @@ from .hub import StreamHub
 
 DecisionCallback = Callable[[str, Decision, tuple[float, float, float] | None], None]
 """Called on Zenoh's thread with the user, their decision and their tracked position."""
+PayloadCallback = Callable[[str, bytes], None]
+"""Called on Zenoh's thread with a user and the payload of one of their samples."""
 
 
 class ZenohBridge:
     """Declares the subscriber, publisher side and queryable for a :class:`StreamHub`.
 
     ``on_decision`` is called for every decision (after it is published), ``on_stop`` for
-    any put on :data:`contract.keys.STOP`.
+    any put on :data:`contract.keys.STOP`, ``on_frame`` for every joint frame of a valid
+    user once the hub has taken it (the console's skeletons), ``on_view`` for every sample
+    on ``pantomime/<user>/view`` (a tracker's annotated frame). The last two must return
+    at once: they run on the path of every frame.
     """
 
     def __init__(
@@ -37,11 +42,15 @@ class ZenohBridge:
         config: zenoh.Config,
         on_decision: DecisionCallback | None = None,
         on_stop: Callable[[str], None] | None = None,
+        on_frame: PayloadCallback | None = None,
+        on_view: PayloadCallback | None = None,
     ):
         self.hub = hub
         self.config = config
         self.on_decision = on_decision
         self.on_stop = on_stop
+        self.on_frame = on_frame
+        self.on_view = on_view
         self._stack = ExitStack()
         self.session: zenoh.Session | None = None
 
@@ -49,6 +58,10 @@ class ZenohBridge:
         self.session = self._stack.enter_context(zenoh.open(self.config))
         self._stack.enter_context(self.session.declare_subscriber(keys.ALL_JOINTS, self._on_joints))
         self._stack.enter_context(self.session.declare_subscriber(keys.STOP, self._on_stop))
+        if self.on_view is not None:
+            self._stack.enter_context(
+                self.session.declare_subscriber(keys.ALL_VIEWS, self._on_view)
+            )
         self._stack.enter_context(
             self.session.declare_queryable(keys.ALL_BEHAVIOURS, self._on_query)
         )
@@ -63,7 +76,10 @@ class ZenohBridge:
         if user is None:
             self.hub.reject_key(str(sample.key_expr))
             return
-        decision = self.hub.ingest(user, sample.payload.to_bytes())
+        payload = sample.payload.to_bytes()
+        decision = self.hub.ingest(user, payload)
+        if self.on_frame is not None:
+            self.on_frame(user, payload)
         if decision is None or self.session is None:
             return
         user_ned = self.hub.user_position(user)
@@ -72,6 +88,11 @@ class ZenohBridge:
         )
         if self.on_decision is not None:
             self.on_decision(user, decision, user_ned)
+
+    def _on_view(self, sample: zenoh.Sample) -> None:
+        user = keys.user_of(str(sample.key_expr))
+        if user is not None and self.on_view is not None:
+            self.on_view(user, sample.payload.to_bytes())
 
     def _on_stop(self, sample: zenoh.Sample) -> None:
         if self.on_stop is not None:

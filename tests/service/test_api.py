@@ -111,23 +111,32 @@ def test_control_needs_the_token_and_refuses_bad_requests(model):
                 assert broken.status_code == 422
                 enabled = await http.post("/control/gestures", json={"enabled": True}, headers=good)
                 assert enabled.json()["gesture_control"] is True
-                assert (await http.post("/control/stop")).status_code == 401
-                stopped = await http.post("/control/stop", headers=good)
+                assert (await http.post("/control/land")).status_code == 401
+                assert not service.intents  # a refused land asked nothing of the drone
+                # The stop needs no token (and a wrong one does not stop it).
+                stopped = await http.post("/control/stop", headers=wrong)
                 assert stopped.status_code == 200 and stopped.json()["action"] == "stop"
                 assert (await http.get("/control")).json()["gesture_control"] is False
                 intents = (await http.get("/commands")).json()["intents"]
-                assert intents[-1]["action"] == "stop"
+                assert [i["action"] for i in intents] == ["stop"]
             assert service.gate.enabled is False
 
     asyncio.run(scenario())
 
 
-def test_without_a_configured_token_control_is_refused(model):
+def test_without_a_configured_token_control_is_refused_but_stop_works(model):
     async def scenario():
-        async with serving(_settings(loopback_endpoint(), token=None), **model) as (_, url):
+        async with serving(_settings(loopback_endpoint(), token=None), **model) as (service, url):
             async with httpx.AsyncClient(base_url=url) as http:
-                reply = await http.post("/control/stop", headers={"Authorization": "Bearer x"})
-                assert reply.status_code == 503
+                for path, body in (("take", {"user": "alice"}), ("gestures", {"enabled": True})):
+                    reply = await http.post(
+                        f"/control/{path}", json=body, headers={"Authorization": "Bearer x"}
+                    )
+                    assert reply.status_code == 503, path
+                assert (await http.post("/control/land")).status_code == 503
+                assert service.gate.controller is None and not service.gate.enabled
+                assert (await http.post("/control/stop")).status_code == 200
+                assert [i["action"] for i in service.intents] == ["stop"]
 
     asyncio.run(scenario())
 
@@ -139,12 +148,15 @@ def test_live_events_stream_decisions(model):
             async with httpx.AsyncClient(base_url=url, timeout=10) as http:
                 async with http.stream("GET", "/events") as stream:
                     publisher = asyncio.create_task(_publish_mime(endpoint, "bob"))
-                    event = None
+                    first, event = None, None
                     async for line in stream.aiter_lines():
                         if line.startswith("data: "):
                             event = json.loads(line[6:])
-                            break
+                            first = first or event
+                            if event["type"] == "decision":
+                                break
                     await publisher
+        assert first is not None and first["type"] == "hello"  # the state to start from
         assert event is not None and event["type"] == "decision" and event["user"] == "bob"
 
     asyncio.run(scenario())

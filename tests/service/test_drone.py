@@ -345,3 +345,29 @@ async def test_a_second_flight_from_elsewhere_summons_to_the_right_place(flight:
     # The local frame (origin at boot) agrees here, and home is 6 m from both.
     assert drone.state.position_ned is not None
     assert math.dist(drone.state.position_ned[:2], target[:2]) < 0.5
+
+
+async def test_every_record_reaches_on_command_and_running_waiting_show_the_queue(
+    flight: Flight,
+) -> None:
+    drone = flight.drone
+    seen: list[CommandRecord] = []
+    drone.on_command = seen.append
+    assert drone.running is None and drone.waiting is None
+    refused = await do(drone, Intent("land", "test"))
+    assert refused.result.startswith("refused: on the ground")
+    take_off = Intent("take_off", "test", height_m=2.0)
+    drone.request(take_off)
+    await until(lambda: drone.running is take_off, 5, "take-off running")
+    hover = Intent("hover", "test")
+    drone.request(hover)  # waits for the take-off (docs/safety.md)
+    assert drone.running is take_off and drone.waiting is hover
+    await until(lambda: any(c.intent is hover for c in drone.commands), 30, "the hover")
+    assert seen == drone.commands and [c.intent for c in seen] == [refused.intent, take_off, hover]
+
+    def broken(record: CommandRecord) -> None:
+        raise RuntimeError("a listener's bug")
+
+    drone.on_command = broken  # the worker goes on without it
+    landed = await do(drone, Intent("land", "test"))
+    assert landed.result == "ok" and not drone.state.armed

@@ -1,0 +1,388 @@
+// The console's state and its one source: the service's live event stream (GET /events,
+// server-sent events). Every event updates the state and the text it touches at once; the
+// canvases are redrawn on the next animation frame. A broken stream is reopened by itself
+// (a restarted service sends a fresh "hello", which resets everything).
+
+import { colourOf, drawMap, drawProbabilities, drawSkeleton } from "./draw.js";
+import { setupControl } from "./control.js";
+
+const TYPES = ["hello", "decision", "intent", "refusal", "command", "status", "skeleton", "view"];
+const PLOT_SPAN_S = 10;
+const TRAIL_S = 1.5; // the recogniser's window: the hand path it classifies
+const SILENCE_S = 5; // no event for this long (status comes 10 times a second): reconnect
+const PATH_POINTS = 5000;
+
+const $ = (id) => document.getElementById(id);
+const clock = () => performance.now() / 1000;
+
+const state = {
+  hello: null,
+  status: null,
+  users: new Map(), // name -> the user's card and what it shows
+  path: [], // the drone's [north, east], newest last
+  rows: [], // the command log: {intent, result, duration}, oldest first
+  dirty: true,
+};
+
+// What the page received, by type: read by people (the footer) and by the benchmark.
+const stats = { totals: Object.fromEntries(TYPES.map((t) => [t, 0])), rates: {}, hellos: 0 };
+window.pantomimeConsole = stats;
+
+// -- the stream -------------------------------------------------------------------------------
+
+let source = null;
+let lastEvent = 0;
+
+function connect() {
+  if (source) source.close();
+  setLink("connecting", "connecting…");
+  source = new EventSource(new URL("../events", location.href));
+  source.onopen = () => setLink("live", "live");
+  source.onerror = () => {
+    setLink("reconnecting", "reconnecting…");
+    // The browser retries a dropped stream by itself, but gives up on an HTTP error.
+    if (source.readyState === EventSource.CLOSED) setTimeout(connect, 1000);
+  };
+  for (const type of TYPES) {
+    source.addEventListener(type, (message) => {
+      lastEvent = clock();
+      stats.totals[type] += 1;
+      handlers[type](JSON.parse(message.data));
+    });
+  }
+  lastEvent = clock();
+}
+
+setInterval(() => {
+  if (clock() - lastEvent > SILENCE_S) connect(); // a stalled stream that never closed
+}, 1000);
+
+function setLink(kind, text) {
+  const link = $("link");
+  link.dataset.state = kind;
+  link.textContent = text;
+}
+
+// -- events -----------------------------------------------------------------------------------
+
+const handlers = {
+  hello(event) {
+    stats.hellos += 1;
+    state.hello = event;
+    for (const user of state.users.values()) user.card.remove();
+    state.users.clear();
+    state.path = [];
+    state.rows = [];
+    for (const [name, decision] of Object.entries(event.decisions)) handlers.decision(decision, name);
+    for (const intent of event.intents) state.rows.push({ intent, result: null });
+    for (const record of event.commands) resolve(record);
+    for (const [name, sequence] of Object.entries(event.views)) handlers.view({ user: name, sequence });
+    $("fence-key").textContent = `geofence ${event.settings.geofence_radius_m} m`;
+    handlers.status(event.status);
+    renderLog();
+  },
+
+  decision(event) {
+    const user = userOf(event.user);
+    const now = clock();
+    user.decision = event;
+    user.history.push({ t: now, p: event.probabilities });
+    while (user.history.length && now - user.history[0].t > PLOT_SPAN_S + 1) user.history.shift();
+    if (event.changed && event.behaviour !== state.hello?.no_gesture) {
+      user.lastRecognised = { behaviour: event.behaviour, at: now };
+    }
+    if (event.user_ned) user.position = event.user_ned;
+    const card = user.card;
+    const behaviour = card.querySelector(".behaviour");
+    behaviour.textContent = label(event.behaviour);
+    behaviour.dataset.behaviour = event.behaviour;
+    behaviour.title = `confidence ${event.confidence.toFixed(2)}`;
+    const candidate = event.probabilities[event.candidate] ?? 0;
+    card.querySelector(".candidate").textContent =
+      `${label(event.candidate)} (${candidate.toFixed(2)})`;
+    card.querySelector(".reason").textContent = event.reason || "classified";
+    const hand = card.querySelector(".hand");
+    hand.textContent = event.joint ? `isolated: ${handName(event.joint)}` : "no hand isolated";
+    hand.classList.toggle("isolated", Boolean(event.joint));
+    showTracking(user);
+    showLastRecognised(user);
+    state.dirty = true;
+  },
+
+  refusal(event) {
+    const gate = userOf(event.user).card.querySelector(".gate");
+    const what = event.behaviour === state.hello?.no_gesture ? "" : ` (${label(event.behaviour)})`;
+    gate.textContent = `refused: ${event.refusal}${what}`;
+    gate.dataset.kind = "refused";
+  },
+
+  intent(event) {
+    state.rows.push({ intent: event, result: null });
+    if (state.users.has(event.source)) {
+      const gate = state.users.get(event.source).card.querySelector(".gate");
+      gate.textContent = `passed: ${label(event.action)} sent to the drone`;
+      gate.dataset.kind = "passed";
+    }
+    renderLog();
+  },
+
+  command(event) {
+    resolve(event);
+    renderLog();
+  },
+
+  status(event) {
+    state.status = event;
+    const drone = event.drone;
+    if (drone?.field_ned) {
+      const [n, e] = drone.field_ned;
+      const last = state.path[state.path.length - 1];
+      if (!last || Math.hypot(n - last[0], e - last[1]) > 0.05) state.path.push([n, e]);
+      if (state.path.length > PATH_POINTS) state.path.shift();
+    }
+    showDrone(event);
+    showControl(event.control, event.refusals);
+    for (const user of state.users.values()) showTracking(user);
+    state.dirty = true;
+  },
+
+  skeleton(event) {
+    const user = userOf(event.user);
+    user.joints = event.joints;
+    user.skeletonAt = clock();
+    const hand = event.joints[user.decision?.joint || "hand_right"];
+    if (hand) user.trail.push({ t: user.skeletonAt, p: hand });
+    while (user.trail.length && user.skeletonAt - user.trail[0].t > TRAIL_S) user.trail.shift();
+    if (event.user_ned) user.position = event.user_ned;
+    showTracking(user);
+    state.dirty = true;
+  },
+
+  view(event) {
+    const user = userOf(event.user);
+    const figure = user.card.querySelector(".camera");
+    const image = figure.querySelector("img");
+    user.viewWanted = event.sequence;
+    if (user.viewLoading) return; // the next notice asks for the newest frame
+    user.viewLoading = true;
+    image.onload = image.onerror = () => {
+      user.viewLoading = false;
+      figure.hidden = false;
+    };
+    image.src = new URL(`../view/${encodeURIComponent(event.user)}?n=${event.sequence}`, location.href);
+  },
+};
+
+/** Fill in the result of the oldest unresolved row for this record's intent. */
+function resolve(record) {
+  const i = record.intent;
+  const row = state.rows.find((r) => r.result === null && r.intent.action === i.action
+    && r.intent.source === i.source && r.intent.reason === i.reason);
+  if (row) Object.assign(row, { result: record.result, duration: record.duration_s });
+  else state.rows.push({ intent: { ...i, time: record.started }, result: record.result, duration: record.duration_s });
+}
+
+// -- people -----------------------------------------------------------------------------------
+
+function userOf(name) {
+  let user = state.users.get(name);
+  if (user) return user;
+  const card = $("user-card").content.firstElementChild.cloneNode(true);
+  card.dataset.user = name;
+  card.querySelector(".name").textContent = name;
+  const names = [...(state.hello?.behaviours ?? []), state.hello?.no_gesture ?? "no_gesture"];
+  card.querySelector(".plot-legend").replaceChildren(...names.map((behaviour, index) => {
+    const item = document.createElement("li");
+    const swatch = document.createElement("span");
+    swatch.className = "swatch";
+    swatch.style.background = colourOf(behaviour, index);
+    item.append(swatch, label(behaviour));
+    return item;
+  }));
+  user = { name, card, names, history: [], trail: [], joints: null, decision: null,
+    lastRecognised: null, position: null, skeletonAt: 0 };
+  state.users.set(name, user);
+  const list = $("users");
+  const after = [...list.children].find((c) => c.dataset.user > name);
+  list.insertBefore(card, after ?? null);
+  $("no-users").hidden = true;
+  addUserChoice(name);
+  return user;
+}
+
+function addUserChoice(name) {
+  const select = $("user-select");
+  if ([...select.options].some((o) => o.value === name)) return;
+  if (select.options.length === 1 && select.options[0].value === "") select.options[0].remove();
+  select.add(new Option(name, name));
+}
+
+function showTracking(user) {
+  const pill = user.card.querySelector(".tracking");
+  const age = state.status?.streams?.[user.name];
+  const stall = state.hello?.settings.stall_s ?? 1;
+  const joints = Object.values(user.joints ?? {});
+  const seen = joints.filter(Boolean).length;
+  let kind = "ok", text = `tracked (${seen}/${joints.length} joints)`;
+  if (age !== undefined && age > stall) {
+    kind = "bad"; text = `stalled: no frame for ${age.toFixed(1)} s`;
+  } else if (user.decision?.reason === "tracking lost" || (user.joints && seen === 0)) {
+    kind = "bad"; text = "tracking lost";
+  } else if (!user.joints) {
+    kind = "warn"; text = "no skeleton yet";
+  } else if (seen < joints.length) {
+    kind = "warn"; text = `partly tracked (${seen}/${joints.length} joints)`;
+  }
+  pill.dataset.state = kind;
+  pill.textContent = text;
+  user.card.querySelector(".controller").hidden = state.status?.control.controller !== user.name;
+}
+
+function showLastRecognised(user) {
+  const last = user.lastRecognised;
+  user.card.querySelector(".last").textContent =
+    last ? `${label(last.behaviour)}, ${(clock() - last.at).toFixed(0)} s ago` : "nothing yet";
+}
+
+// -- the drone and control ----------------------------------------------------------------------
+
+function tile(id, text, kind = "") {
+  const element = $(id);
+  element.textContent = text;
+  element.dataset.state = kind;
+}
+
+function showDrone(event) {
+  const d = event.drone;
+  if (!d) {
+    tile("d-link", state.hello?.drone_configured === false ? "none configured" : "–", "warn");
+    for (const id of ["d-mode", "d-armed", "d-air", "d-height", "d-battery", "d-speed", "d-position", "d-health"]) tile(id, "–");
+    $("d-activity").textContent = "no vehicle: the service recognises, flies nothing";
+    return;
+  }
+  tile("d-link", d.connected ? "connected" : "lost", d.connected ? "ok" : "bad");
+  tile("d-mode", d.flight_mode);
+  tile("d-armed", d.armed ? "armed" : "disarmed", d.armed ? "warn" : "");
+  tile("d-air", d.in_air ? "flying" : "on the ground", d.in_air ? "warn" : "");
+  const height = d.relative_altitude_m;
+  tile("d-height", height === null ? "–" : `${height.toFixed(1)} m`);
+  const battery = d.battery_percent;
+  tile("d-battery", battery === null ? "–" : `${battery.toFixed(0)} %`, battery !== null && battery < 25 ? "bad" : "");
+  const v = d.velocity_ned;
+  tile("d-speed", v ? `${Math.hypot(v[0], v[1], v[2]).toFixed(1)} m/s` : "–");
+  tile("d-position", d.field_ned ? `${d.field_ned[0].toFixed(1)}, ${d.field_ned[1].toFixed(1)} m` : "–");
+  tile("d-health", d.health_ok ? "yes" : "no", d.health_ok ? "ok" : "warn");
+  const running = event.running, waiting = event.waiting;
+  let text = running ? `running: ${label(running.action)} (from ${running.source})` : "no command running";
+  if (waiting) text += `; next: ${label(waiting.action)} (from ${waiting.source})`;
+  if (d.status_text) text += ` · autopilot: “${d.status_text}”`;
+  $("d-activity").textContent = text;
+}
+
+function showControl(control, refusals) {
+  const on = control.gesture_control;
+  $("control-summary").textContent =
+    `gestures ${on ? "ON" : "off"} · ${control.controller ? `${control.controller} in control` : "nobody in control"}`;
+  $("control-summary").dataset.state = on ? "live" : "";
+  const button = $("gestures");
+  button.textContent = on ? "Gestures off" : "Gestures on";
+  button.dataset.on = String(on);
+  const counts = Object.entries(refusals ?? {}).map(([why, n]) => `${why} ${n}`);
+  $("gate-counts").textContent = `gate refusals: ${counts.length ? counts.join(" · ") : "none"}`;
+}
+
+function renderLog() {
+  const body = $("commands").tBodies[0];
+  const running = state.status?.running;
+  const rows = state.rows.slice(-60).reverse().map((row) => {
+    const tr = document.createElement("tr");
+    const time = new Date(row.intent.time * 1000).toLocaleTimeString([], { hour12: false });
+    const action = document.createElement("td");
+    action.textContent = label(row.intent.action);
+    if (row.intent.reason) {
+      const why = document.createElement("span");
+      why.className = "why";
+      why.textContent = row.intent.reason;
+      action.append(why);
+    }
+    const result = document.createElement("td");
+    result.className = "result";
+    const pending = running && running.action === row.intent.action && running.reason === row.intent.reason;
+    result.textContent = row.result ?? (pending ? "running…" : "requested");
+    if (row.result !== null && row.duration !== undefined && row.result === "ok") result.textContent += ` (${row.duration.toFixed(1)} s)`;
+    result.dataset.kind = row.result === null ? "pending" : row.result.split(/[: ]/)[0];
+    tr.append(cell(time), action, cell(row.intent.source), result);
+    return tr;
+  });
+  body.replaceChildren(...rows);
+}
+
+function cell(text) {
+  const td = document.createElement("td");
+  td.textContent = text;
+  return td;
+}
+
+// -- drawing and rates --------------------------------------------------------------------------
+
+function draw() {
+  if (state.dirty && state.hello) {
+    state.dirty = false;
+    const now = clock();
+    for (const user of state.users.values()) {
+      const trail = user.trail.map((s) => s.p);
+      const joint = user.decision?.joint ?? null;
+      drawSkeleton(user.card.querySelector(".front"), user.joints, "front", joint, trail);
+      drawSkeleton(user.card.querySelector(".top"), user.joints, "top", joint, trail);
+      drawProbabilities(user.card.querySelector(".probabilities"), user.history, user.names,
+        now, state.hello.settings.min_confidence ?? 0, PLOT_SPAN_S);
+    }
+    const s = state.hello.settings;
+    const running = state.status?.running;
+    const positions = Object.fromEntries([...state.users.values()]
+      .filter((u) => u.position).map((u) => [u.name, u.position]));
+    $("user-key").textContent = Object.keys(positions).length ? "user (tracked)" : "user (configured)";
+    drawMap($("map"), {
+      radius: s.geofence_radius_m,
+      drone: state.status?.drone?.field_ned ?? null,
+      inAir: state.status?.drone?.in_air ?? false,
+      path: state.path,
+      users: positions,
+      configuredUser: s.user_position_ned,
+      target: running?.action === "summon" ? running.target_ned : null,
+    });
+  }
+  requestAnimationFrame(draw);
+}
+
+let previous = { ...stats.totals }, previousAt = clock();
+setInterval(() => {
+  const now = clock(), seconds = now - previousAt;
+  const parts = [];
+  let total = 0;
+  for (const type of TYPES) {
+    const rate = (stats.totals[type] - previous[type]) / seconds;
+    stats.rates[type] = rate;
+    if (type !== "hello") total += rate;
+    if (type !== "hello" && stats.totals[type]) parts.push(`${type} ${rate.toFixed(1)}/s`);
+  }
+  previous = { ...stats.totals };
+  previousAt = now;
+  $("rates").textContent = `stream: ${parts.join(" · ") || "nothing yet"} (total ${total.toFixed(1)}/s)`;
+  for (const user of state.users.values()) showLastRecognised(user);
+  state.dirty = true; // the plots scroll even when no event comes
+}, 1000);
+
+// -- helpers ----------------------------------------------------------------------------------
+
+function label(name) {
+  return String(name ?? "–").replace(/_/g, " ");
+}
+
+function handName(joint) {
+  return { hand_right: "right hand", hand_left: "left hand" }[joint] ?? label(joint);
+}
+
+setupControl({ notice: $("notice"), userSelect: $("user-select"), status: () => state.status });
+connect();
+requestAnimationFrame(draw);
