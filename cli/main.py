@@ -14,6 +14,7 @@ import sys
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "recognise": ("cli.recognise", "print the behaviour recognised over time in recordings"),
     "demo": ("cli.demo", "run the embedded demo (scripted mime -> recogniser -> ...)"),
+    "live": ("cli.live", "the whole product with a webcam: sim, service and camera tracker"),
     "sim": ("sim.cli", "run simulated MAVLink quadrotors, or record their behaviours"),
     "eval": ("cli.eval", "evaluate the recogniser on recorded gestures"),
     "reproduce": ("cli.reproduce", "reproduce the thesis's chapter-2 tables"),

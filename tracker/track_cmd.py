@@ -253,7 +253,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--camera-pose",
         metavar="N,E,D,YAW,PITCH|FILE.toml",
-        help="the camera in the drone's home NED frame (m, degrees): frames carry user_ned",
+        help="the camera in the field frame (NED m from the field origin, degrees): "
+        "frames carry user_ned",
     )
     parser.add_argument("--focal", type=float, help="focal length in pixels (default ~63° FOV)")
     parser.add_argument(

@@ -12,7 +12,7 @@ module                 job                                                     i
 ``kalman``             constant-velocity Kalman filter                         numpy
 ``estimator``          the PoseEstimator interface (measurement -> pose)       --
 ``flat_pose``          the flat stand-in estimator (fixed body model)          numpy
-``camera_pose``        the camera in the drone's home NED frame; user_ned      numpy
+``camera_pose``        the camera in the field frame (NED); user_ned      numpy
 ``pipeline``           backends and the per-frame loop, stage timings          cv2
 ``backends``           ``--backend thesis | flat | blazepose``                 cv2
 ``blazepose``          MediaPipe Pose via a worker in its own environment      cv2

@@ -1,7 +1,11 @@
-"""Where the camera is in the vehicle's home frame, and so where the tracked person stands.
+"""Where the camera is in the field frame, and so where the tracked person stands.
 
-Model: the camera's optical centre is at ``(north, east, down)`` metres from the drone's
-home (local NED); its optical axis points at heading ``yaw`` (degrees clockwise from north)
+The field frame is the service's fixed reference (north, east, down metres from the field
+origin: by default where the vehicle stood when the service first heard it; not its home,
+which PX4 moves at every arming).
+
+Model: the camera's optical centre is at ``(north, east, down)`` metres from the field
+origin (NED); its optical axis points at heading ``yaw`` (degrees clockwise from north)
 and elevation ``pitch`` (degrees, positive looking up); the camera is not rolled (its
 image rows are level). In NED, the camera's axes (OpenCV: x right, y down, z forward) are::
 
@@ -41,7 +45,7 @@ _FIELDS = ("north", "east", "down", "yaw", "pitch")
 
 @dataclass(frozen=True)
 class CameraPose:
-    """The camera's position (m, home NED) and orientation (degrees) with the ground's down."""
+    """The camera's position (m, field NED) and orientation (degrees) with the ground's down."""
 
     north: float
     east: float
@@ -73,7 +77,7 @@ class CameraPose:
         return np.array([self.north, self.east, self.down], float)
 
     def camera_to_ned(self, points: np.ndarray) -> np.ndarray:
-        """Points ``(..., 3)`` in the OpenCV camera frame to home NED."""
+        """Points ``(..., 3)`` in the OpenCV camera frame to field-frame NED."""
         return np.asarray(points, float) @ self.rotation.T + self.position
 
     def ned_to_camera(self, points: np.ndarray) -> np.ndarray:
