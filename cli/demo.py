@@ -258,30 +258,83 @@ def _came_closer(log: DemoLog, segments: list[MimeSegment]) -> bool:
 
 
 def _plot(log: DemoLog, segments: list[MimeSegment], folder: Path) -> Path:
+    """The flight from above and its height over time, every label clear of the data and
+    of each other: legends outside the axes, labels in bands above and below the curve."""
     from evaluation.reports import pyplot, save_figure
 
     plt = pyplot()
     track = np.array(log.track) if log.track else np.zeros((0, 4))
-    figure, (top, side) = plt.subplots(1, 2, figsize=(11, 4.5))
-    top.plot(track[:, 2], track[:, 1], color="0.3", lw=1.2, label="flight path")
-    top.plot(USER_POSITION_NED[1], USER_POSITION_NED[0], "k*", ms=12, label="user")
-    for number, (t, action) in enumerate(log.intents):
-        if len(track):
-            i = min(int(np.searchsorted(track[:, 0], t)), len(track) - 1)
-            top.plot(track[i, 2], track[i, 1], "o", ms=7)
-            # Several commands can start at one spot (take-off, hover, circle): stagger labels.
-            offset = (6, 6 + 11 * number)
-            top.annotate(
-                action, (track[i, 2], track[i, 1]), textcoords="offset points", xytext=offset
-            )
-    top.set(xlabel="east (m)", ylabel="north (m)", title="top view", aspect="equal")
-    top.legend(loc="upper left", fontsize=8)
-    side.plot(track[:, 0], track[:, 3], color="0.3", lw=1.2)
-    for segment in segments:
-        side.axvspan(segment.start, segment.end, alpha=0.15)
-        side.text(segment.start, 0.2, segment.behaviour, rotation=90, fontsize=8)
-    for t, action in log.intents:
-        side.axvline(t, ls="--", lw=0.8, color="k")
-        side.text(t, side.get_ylim()[1] * 0.9, action, rotation=90, fontsize=8)
-    side.set(xlabel="time (s)", ylabel="height (m)", title="height; mimes shaded, commands dashed")
+    figure, (top, side) = plt.subplots(
+        1, 2, figsize=(12, 5.2), gridspec_kw={"width_ratios": [1, 1.6]}
+    )
+    _top_view(top, track, log)
+    _height_view(side, track, log, segments)
     return save_figure(figure, folder / "flight.png", dpi=110)
+
+
+# Command markers, in the order commands were given: several may share a spot (take-off,
+# hover and circle all start above the take-off point), so each is hollow and smaller than
+# the one before, and they show as rings inside each other.
+_MARKERS = ("o", "s", "D", "^", "v", "P", "X", "h")
+_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+
+
+def _top_view(axes, track: np.ndarray, log: DemoLog) -> None:
+    user_n, user_e = USER_POSITION_NED[0], USER_POSITION_NED[1]
+    axes.plot(track[:, 2], track[:, 1], color="0.3", lw=1.2, label="flight path")
+    axes.plot(user_e, user_n, "k*", ms=13, label="user")
+    for number, (t, action) in enumerate(log.intents):
+        if not len(track):
+            break
+        i = min(int(np.searchsorted(track[:, 0], t)), len(track) - 1)
+        axes.plot(
+            track[i, 2],
+            track[i, 1],
+            _MARKERS[number % len(_MARKERS)],
+            ms=max(16 - 2.5 * number, 5),
+            mfc="none",
+            mew=2,
+            color=_COLOURS[number % len(_COLOURS)],
+            label=f"{number + 1}. {action} at {t:.0f} s",
+        )
+    # A square window around everything drawn, so that equal axes do not squash it.
+    east = np.r_[track[:, 2], user_e, 0.0]
+    north = np.r_[track[:, 1], user_n, 0.0]
+    half = max(np.ptp(east), np.ptp(north)) / 2 + 1.5
+    middle_e, middle_n = (east.max() + east.min()) / 2, (north.max() + north.min()) / 2
+    axes.set_xlim(middle_e - half, middle_e + half)
+    axes.set_ylim(middle_n - half, middle_n + half)
+    axes.set(xlabel="east (m)", ylabel="north (m)", title="top view", aspect="equal")
+    axes.grid(alpha=0.3)
+    axes.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
+
+
+def _height_view(axes, track: np.ndarray, log: DemoLog, segments: list[MimeSegment]) -> None:
+    axes.plot(track[:, 0], track[:, 3], color="0.3", lw=1.2)
+    peak = max(float(track[:, 3].max()) if len(track) else 0.0, 1.0)
+    # Bands: commands above the highest point of the flight, mimes below the ground.
+    top, bottom = peak * 1.75, -peak * 0.3
+    axes.set_ylim(bottom, top)
+    end = max([float(track[-1, 0]) if len(track) else 0.0] + [s.end for s in segments] + [1.0])
+    axes.set_xlim(0.0, end * 1.02)
+    gap = end * 0.018  # the least distance between two labels' anchors (about 12 px)
+    last = -np.inf
+    for t, action in log.intents:
+        span = top - bottom  # from the ground to just above the flight: clear of the labels
+        axes.axvline(t, -bottom / span, (peak * 1.05 - bottom) / span, ls="--", lw=0.8, color="k")
+        x = max(t, last + gap)
+        last = x
+        axes.text(x, top - 0.04 * (top - bottom), action, rotation=90, ha="center", va="top",
+                  fontsize=8)  # fmt: skip
+    row_end = [-np.inf, -np.inf]  # mime labels alternate between two rows when close
+    for segment in segments:
+        axes.axvspan(segment.start, segment.end, alpha=0.15)
+        middle = (segment.start + segment.end) / 2
+        row = 0 if row_end[0] < middle - 4 * gap else 1
+        row_end[row] = middle
+        y = bottom * (0.35 if row == 0 else 0.75)
+        axes.text(middle, y, segment.behaviour, ha="center", va="center", fontsize=8)
+    axes.axhline(0.0, color="0.6", lw=0.8)
+    axes.set_yticks([tick for tick in axes.get_yticks() if 0 <= tick <= peak * 1.25])
+    axes.set(xlabel="time (s)", ylabel="height (m)")
+    axes.set_title("height: mimes shaded (named below), commands dashed (named above)", fontsize=11)

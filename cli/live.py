@@ -31,6 +31,7 @@ import threading
 from collections.abc import Callable
 
 USER = "pilot"
+VIEW_HZ = 5.0  # annotated camera frames a second for the operator's console
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -120,6 +121,7 @@ async def _live(args: argparse.Namespace) -> int:
         )
         async with serving(settings) as (service, url):
             print(f"service: REST {url} (docs {url}/docs), vehicle {vehicle}")
+            print(f"operator's console: open {url}/console/")
             print(f"control token for this run: {token}")
             if args.fly:
                 async with httpx.AsyncClient(base_url=url) as client:
@@ -160,6 +162,7 @@ def _track(args: argparse.Namespace, endpoint: str, done: threading.Event) -> No
             user=args.user,
             connect=(endpoint,),
             view=args.view,
+            publish_view=VIEW_HZ,
             camera_pose=CameraPose.parse(args.camera_pose) if args.camera_pose else None,
             model=args.model,
             speed=args.speed,

@@ -261,9 +261,11 @@ class Service:
             sequence = self._views[user][0] + 1 if user in self._views else 1
             self._views[user] = (sequence, payload)
         now = time.monotonic()
-        if not self._listeners or now < self._view_due.get(user, 0.0):
+        due = self._view_due.get(user, 0.0)
+        if not self._listeners or now < due:
             return
-        self._view_due[user] = now + 1.0 / VIEW_HZ
+        period = 1.0 / VIEW_HZ  # advanced as the skeletons' is (_frame_from_zenoh)
+        self._view_due[user] = max(due + period, now - period / 2)
         if self._loop is not None and not self._loop.is_closed():
             event = {"type": "view", "user": user, "sequence": sequence, "bytes": len(payload)}
             self._loop.call_soon_threadsafe(self._publish, event)

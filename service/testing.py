@@ -1,15 +1,20 @@
 """Helpers for running pantomime's parts on loopback: tests, benchmarks and the demo.
 
 Real sockets and sessions only (no mocks): a free port to listen on, a Zenoh endpoint on
-it, and polling for a condition that another thread or process will make true.
+it, polling for a condition that another thread or process will make true, and the
+operator's console in a real headless browser (:func:`console_page`).
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
+import shutil
 import socket
 import time
-from collections.abc import Callable
+from collections.abc import AsyncIterator, Callable
+from pathlib import Path
+from typing import Any
 
 
 def free_tcp_port() -> int:
@@ -65,9 +70,48 @@ CHROMIUM_ARGS = (
 
 def chromium_executable() -> str | None:
     """The installed Chromium (``make browser`` installs Debian's), or None."""
-    import shutil
-
     for path in CHROMIUM_PATHS:
         if shutil.which(path):
             return path
     return shutil.which("chromium")
+
+
+@contextlib.asynccontextmanager
+async def console_page(
+    url: str,
+    profile: str | Path,
+    viewport: tuple[int, int] = (1440, 1000),
+    init_script: str | None = None,
+) -> AsyncIterator[tuple[Any, list[str]]]:
+    """The operator's console of the service at ``url`` in a fresh headless Chromium
+    (profile folder ``profile``), driven by Playwright; yields the page, once its stream
+    has said hello, and the list its console errors and uncaught exceptions go to.
+
+    ``init_script`` runs in the page before its own scripts (a test's instrumentation).
+    Raises RuntimeError if no Chromium is installed (``make browser``).
+    """
+    from playwright.async_api import async_playwright
+
+    executable = chromium_executable()
+    if executable is None:
+        raise RuntimeError("Chromium is not installed: run `make browser`")
+    async with async_playwright() as playwright:
+        context = await playwright.chromium.launch_persistent_context(
+            str(profile),
+            executable_path=executable,
+            headless=True,
+            args=list(CHROMIUM_ARGS),
+            viewport={"width": viewport[0], "height": viewport[1]},
+        )
+        try:
+            page = context.pages[0] if context.pages else await context.new_page()
+            errors: list[str] = []
+            page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+            page.on("pageerror", lambda e: errors.append(f"uncaught: {e}"))
+            if init_script is not None:
+                await page.add_init_script(init_script)
+            await page.goto(f"{url}/console/")
+            await page.wait_for_function("() => window.pantomimeConsole?.hellos >= 1")
+            yield page, errors
+        finally:
+            await context.close()

@@ -10,7 +10,10 @@ Examples (a service running with ``pantomime serve --zenoh-listen tcp/127.0.0.1:
 One person per tracker: frames go to ``pantomime/<user>/joints`` (:mod:`contract.keys`) in
 the joint-frame payload (:mod:`contract.payload`), one per source frame. A frame with
 nobody tracked has every joint ``null`` (the service reads "tracking lost"; joints are
-never invented). With ``--camera-pose`` each tracked frame carries ``user_ned``.
+never invented). With ``--camera-pose`` each tracked frame carries ``user_ned``. With
+``--publish-view HZ`` the annotated frame also goes to ``pantomime/<user>/view`` as a JPEG,
+at most HZ times a second, for the operator's console (dropped, never queued, when the link
+is busy: the joints matter, a picture does not).
 
 Timing: a camera is live (the newest frame is tracked, older ones dropped; stamps are the
 monotonic clock at grab); a video or an image folder is replayed losslessly at its frame
@@ -54,6 +57,7 @@ class TrackSettings:
     mode: str = "peer"
     save: str | None = None
     view: str | None = None
+    publish_view: float = 0.0  # annotated JPEGs a second on pantomime/<user>/view (0: none)
     camera_pose: CameraPose | None = None
     focal: float | None = None
     model: str | None = None
@@ -76,6 +80,7 @@ class TrackSummary:
     stage_s: dict[str, float] = field(default_factory=dict)  # total seconds per stage
     recording: Path | None = None
     view_frames: int = 0
+    views_published: int = 0
     note: str = ""
 
     @property
@@ -122,13 +127,15 @@ def track(
     from contract.payload import encode_frame
 
     from .camera.backends import make_backend
-    from .camera.overlay import OverlayWriter, draw_overlay
+    from .camera.overlay import OverlayWriter, draw_overlay, encode_view
     from .camera.pipeline import track_frame
     from .publish import FramePacer, declare_joints_publisher, drain
 
     keys.check_user(settings.user)
     if not settings.speed >= 0:
         raise ValueError(f"--speed must be >= 0, got {settings.speed}")
+    if not (settings.publish_view >= 0 and np.isfinite(settings.publish_view)):
+        raise ValueError(f"--publish-view must be a rate >= 0, got {settings.publish_view}")
     _check_save(settings.save)
     source = source if source is not None else open_source(settings)
     choice = make_backend(settings.backend, settings.focal, settings.model)
@@ -145,12 +152,14 @@ def track(
     positions: list[np.ndarray] = []
     stage_s = dict.fromkeys(_STAGES, 0.0)
     publisher = declare_joints_publisher(session, settings.user, settings.wait)
+    viewer = _declare_view_publisher(session, settings)
+    next_view = 0.0  # monotonic time the next annotated frame may go out
     origin = 0.0 if source.live else time.monotonic()
     last = -np.inf
     pose_of = settings.camera_pose
 
     def handle(frame) -> None:
-        nonlocal last
+        nonlocal last, next_view
         tracked = track_frame(frame, backend)
         summary.frames += 1
         for stage, seconds in tracked.timings.items():
@@ -167,8 +176,19 @@ def track(
         summary.tracked += int(pose.tracked)
         times.append(frame.stamp)
         positions.append(pose.joints)
+        overlay = None
         if writer is not None and frame.image is not None:
-            writer.write(draw_overlay(frame.image, pose, tracked.front, backend.name))
+            overlay = draw_overlay(frame.image, pose, tracked.front, backend.name)
+            writer.write(overlay)
+        if viewer is not None and frame.image is not None and time.monotonic() >= next_view:
+            next_view = time.monotonic() + 1.0 / settings.publish_view
+            if overlay is None:
+                overlay = draw_overlay(frame.image, pose, tracked.front, backend.name)
+            try:
+                viewer.put(encode_view(overlay))
+                summary.views_published += 1
+            except ValueError:  # a picture that cannot go out must not stop the joints
+                pass
         if on_frame is not None:
             on_frame(tracked)
 
@@ -185,6 +205,8 @@ def track(
         source.close()
         backend.close()
         publisher.undeclare()
+        if viewer is not None:
+            viewer.undeclare()
         if writer is not None:
             writer.close()
             summary.view_frames = writer.frames
@@ -196,6 +218,20 @@ def track(
     if settings.save is not None and times:
         summary.recording = _save(settings, times, positions, backend.name)
     return summary
+
+
+def _declare_view_publisher(session, settings: TrackSettings):
+    """The publisher of annotated frames (``--publish-view``), or None. It drops a frame
+    rather than wait on a congested link: the joints must never queue behind a picture."""
+    if settings.publish_view <= 0:
+        return None
+    import zenoh
+
+    from contract import keys
+
+    return session.declare_publisher(
+        keys.view(settings.user), congestion_control=zenoh.CongestionControl.DROP
+    )
 
 
 def _open_session(settings: TrackSettings):
@@ -251,6 +287,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--save", metavar="FOLDER", help="also write the joints as a recording")
     parser.add_argument("--view", metavar="FILE", help="write an annotated video (.mp4, .avi)")
     parser.add_argument(
+        "--publish-view",
+        type=float,
+        default=0.0,
+        metavar="HZ",
+        help="put the annotated frame on pantomime/<user>/view (JPEG) for the operator's "
+        "console, at most HZ a second (e.g. 5)",
+    )
+    parser.add_argument(
         "--camera-pose",
         metavar="N,E,D,YAW,PITCH|FILE.toml",
         help="the camera in the field frame (NED m from the field origin, degrees): "
@@ -287,6 +331,7 @@ def run(args: argparse.Namespace) -> int:
             mode=args.mode,
             save=args.save,
             view=args.view,
+            publish_view=args.publish_view,
             camera_pose=CameraPose.parse(args.camera_pose) if args.camera_pose else None,
             focal=args.focal,
             model=args.model,

@@ -19,6 +19,7 @@ def test_live_tracks_a_real_clip_into_the_service_and_flies_nothing_unasked(shar
     assert done.returncode == 0, done.stderr[-2000:]
     out = done.stdout
     assert "control token for this run:" in out and "gesture control off" in out
+    assert re.search(r"operator's console: open http://127\.0\.0\.1:\d+/console/", out), out
     assert re.search(r"pilot: tracked", out), out  # the person in the clip is found
     tracked = int(re.search(r"tracker: (\d+) frames", out)[1])  # type: ignore[index]
     received = int(re.search(r"service: (\d+) frames in \(0 dropped\)", out)[1])  # type: ignore[index]

@@ -10,7 +10,6 @@ committed) for a person to look at. Skipped, with the reason, where no browser i
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import threading
 import time
 from pathlib import Path
@@ -20,7 +19,7 @@ import pytest
 
 zenoh = pytest.importorskip("zenoh")
 pytest.importorskip("mavsdk")
-playwright_api = pytest.importorskip(
+pytest.importorskip(
     "playwright.async_api", reason="Playwright is not installed (make install installs it)"
 )
 
@@ -32,8 +31,8 @@ from recogniser.synthetic_flights import synthetic_behaviours  # noqa: E402
 from service.main import serving  # noqa: E402
 from service.settings import ServiceSettings  # noqa: E402
 from service.testing import (  # noqa: E402
-    CHROMIUM_ARGS,
     chromium_executable,
+    console_page,
     free_tcp_port,
     loopback_endpoint,
     poll_until_async,
@@ -52,7 +51,7 @@ pytestmark = pytest.mark.skipif(
 TOKEN = "console-token-123"
 SCREENSHOTS = Path(__file__).resolve().parents[2] / "out" / "console"
 FAST = 4.0  # simulated seconds per wall second
-VIEWPORT = {"width": 1440, "height": 1000}
+VIEWPORT = (1440, 1000)
 
 # Test instrumentation, not part of the page: the wall time at which each user's shown
 # behaviour changed in the DOM.
@@ -94,28 +93,9 @@ def _settings(endpoint: str, **extra) -> ServiceSettings:
     return ServiceSettings(**{**values, **extra})
 
 
-@contextlib.asynccontextmanager
-async def console(url: str, tmp_path: Path):
+def console(url: str, tmp_path: Path):
     """A fresh headless Chromium on the console; yields the page and its console errors."""
-    async with playwright_api.async_playwright() as playwright:
-        context = await playwright.chromium.launch_persistent_context(
-            str(tmp_path / "chromium-profile"),  # a fresh profile for every test
-            executable_path=CHROMIUM,
-            headless=True,
-            args=list(CHROMIUM_ARGS),
-            viewport=VIEWPORT,
-        )
-        try:
-            page = context.pages[0] if context.pages else await context.new_page()
-            errors: list[str] = []
-            page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-            page.on("pageerror", lambda e: errors.append(f"uncaught: {e}"))
-            await page.add_init_script(WATCH_BEHAVIOUR)
-            await page.goto(f"{url}/console/")
-            await page.wait_for_function("() => window.pantomimeConsole?.hellos >= 1")
-            yield page, errors
-        finally:
-            await context.close()
+    return console_page(url, tmp_path / "chromium-profile", VIEWPORT, WATCH_BEHAVIOUR)
 
 
 async def screenshot(page, name: str) -> Path:

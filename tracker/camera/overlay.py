@@ -4,7 +4,9 @@ Drawn (BGR): the face box (green when detected, yellow while coasting) and the r
 searched near it (grey); skin blobs (magenta outlines) and their hand proposals (magenta
 dots); the hands' predictions (cyan rings) and measurements (filled: subject's left
 orange, right blue); the skeleton from the pose's pixels (white); a line of state text.
-:class:`OverlayWriter` writes the frames as a video (``--view FILE``).
+:class:`OverlayWriter` writes the frames as a video (``--view FILE``); :func:`encode_view`
+makes one a JPEG for the operator's console (``--publish-view HZ``, on
+``pantomime/<user>/view``, :mod:`contract.keys`).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from contract.keys import MAX_VIEW_BYTES
 from recogniser.joints import JOINTS
 
 from ..body import BodyPose
@@ -90,6 +93,29 @@ def draw_overlay(
     cv2.putText(canvas, label, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 3)
     cv2.putText(canvas, label, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.55, _WHITE, 1)
     return canvas
+
+
+VIEW_WIDTH = 640  # the console shows the frame at most this wide
+VIEW_QUALITY = 75  # a 640x480 annotated frame is then ~40 kB
+
+
+def encode_view(frame: np.ndarray, width: int = VIEW_WIDTH, quality: int = VIEW_QUALITY) -> bytes:
+    """An annotated frame as a JPEG for the console: at most ``width`` pixels wide.
+
+    Raises ValueError if OpenCV cannot encode it or it exceeds
+    :data:`contract.keys.MAX_VIEW_BYTES` (the service would drop it).
+    """
+    height, wide = frame.shape[:2]
+    if wide > width:
+        frame = cv2.resize(
+            frame, (width, round(height * width / wide)), interpolation=cv2.INTER_AREA
+        )
+    ok, jpeg = cv2.imencode(".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY, quality])
+    if not ok:
+        raise ValueError(f"OpenCV could not encode a {frame.shape} frame as JPEG")
+    if jpeg.size > MAX_VIEW_BYTES:
+        raise ValueError(f"an annotated frame of {jpeg.size} bytes is over {MAX_VIEW_BYTES}")
+    return jpeg.tobytes()
 
 
 class OverlayWriter:

@@ -25,7 +25,8 @@ const state = {
 };
 
 // What the page received, by type: read by people (the footer) and by the benchmark.
-const stats = { totals: Object.fromEntries(TYPES.map((t) => [t, 0])), rates: {}, hellos: 0 };
+// lags: seconds from the service stamping a status event to the page handling it.
+const stats = { totals: Object.fromEntries(TYPES.map((t) => [t, 0])), rates: {}, hellos: 0, lags: [] };
 window.pantomimeConsole = stats;
 
 // -- the stream -------------------------------------------------------------------------------
@@ -133,6 +134,8 @@ const handlers = {
 
   status(event) {
     state.status = event;
+    stats.lags.push(Date.now() / 1000 - event.time);
+    if (stats.lags.length > 600) stats.lags.shift();
     const drone = event.drone;
     if (drone?.field_ned) {
       const [n, e] = drone.field_ned;
@@ -285,7 +288,7 @@ function showControl(control, refusals) {
     `gestures ${on ? "ON" : "off"} · ${control.controller ? `${control.controller} in control` : "nobody in control"}`;
   $("control-summary").dataset.state = on ? "live" : "";
   const button = $("gestures");
-  button.textContent = on ? "Gestures off" : "Gestures on";
+  button.textContent = on ? "Turn gestures off" : "Turn gestures on";
   button.dataset.on = String(on);
   const counts = Object.entries(refusals ?? {}).map(([why, n]) => `${why} ${n}`);
   $("gate-counts").textContent = `gate refusals: ${counts.length ? counts.join(" · ") : "none"}`;
@@ -368,7 +371,9 @@ setInterval(() => {
   }
   previous = { ...stats.totals };
   previousAt = now;
-  $("rates").textContent = `stream: ${parts.join(" · ") || "nothing yet"} (total ${total.toFixed(1)}/s)`;
+  const lag = stats.lags.length ? stats.lags[stats.lags.length - 1] * 1000 : null;
+  $("rates").textContent = `stream: ${parts.join(" · ") || "nothing yet"} (total ${total.toFixed(1)}/s)`
+    + (lag === null ? "" : `; status delay ${lag.toFixed(0)} ms`);
   for (const user of state.users.values()) showLastRecognised(user);
   state.dirty = true; // the plots scroll even when no event comes
 }, 1000);

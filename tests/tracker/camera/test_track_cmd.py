@@ -90,6 +90,33 @@ def test_tracked_frames_reach_the_service_with_user_ned_and_are_saved_and_viewed
     assert count == summary.view_frames == len(frames)
 
 
+def test_annotated_frames_go_to_the_console_as_jpegs_at_most_at_the_rate_asked(
+    asl_clip, tmp_path
+) -> None:
+    from contract.session import make_config
+
+    path, frames = asl_clip("yes")
+    endpoint = loopback_endpoint()
+    views: list[bytes] = []
+    with zenoh.open(make_config(listen=[endpoint])) as console:
+        with console.declare_subscriber(keys.ALL_VIEWS, lambda s: views.append(bytes(s.payload))):
+            # 10 a second from a 30 fps clip replayed in real time: about every third frame.
+            settings = TrackSettings(
+                video=str(path), backend="flat", user="dana", connect=(endpoint,),
+                speed=1.0, max_frames=45, publish_view=10.0, wait=10.0,
+            )  # fmt: skip
+            summary = track(settings)
+            assert poll_until(lambda: len(views) >= summary.views_published)
+    assert len(views) == summary.views_published
+    assert 2 <= summary.views_published <= 45 / 3 + 1  # 1.5 s of clip at <= 10 a second
+    height, width = frames[0].shape[:2]
+    for jpeg in views:
+        assert jpeg.startswith(keys.JPEG_MAGIC) and len(jpeg) <= keys.MAX_VIEW_BYTES
+        image = cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR)
+        assert image.shape[1] == min(width, 640)
+        assert image.shape[0] == round(height * image.shape[1] / width)
+
+
 def test_a_replay_is_paced_by_the_source_clock(asl_clip) -> None:
     """At speed 1 a 30 fps clip of n frames takes (n - 1) / 30 s of wall time at least."""
     path, _frames = asl_clip("yes")
