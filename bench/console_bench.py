@@ -27,6 +27,8 @@ import numpy as np
 
 COMMAND = "python -m bench.console_bench"
 TYPES = ("decision", "skeleton", "status", "refusal", "intent", "command", "view")
+# The page's counters: events by type, and annotated frames loaded and shown.
+TOTALS = "({...window.pantomimeConsole.totals, shown: window.pantomimeConsole.viewsShown})"
 
 
 VIEW_PUT_HZ = 15.0  # a tracker's annotated frames (the service passes on 10 a second)
@@ -110,19 +112,15 @@ async def _session(users: int, model, config) -> dict:
                     )
                     await asyncio.sleep(1.0)  # every stream running
                     sent.clear()
-                    before = await page.evaluate("({...window.pantomimeConsole.totals})")
+                    before = await page.evaluate(TOTALS)
                     t0 = time.monotonic()
                     while all(p.is_alive() for p in people):  # while everyone mimes
                         await asyncio.sleep(0.1)
-                    after = await page.evaluate("({...window.pantomimeConsole.totals})")
+                    after = await page.evaluate(TOTALS)
                     seconds = time.monotonic() - t0
                     stop.set()
                     await counter
                     lags = await page.evaluate("window.pantomimeConsole.lags")
-                    shown = await page.evaluate(
-                        "document.querySelector('article[data-user=user1] .camera img')"
-                        ".naturalWidth"
-                    )
                     done.set()
                     camera.join()
                     for person in people:
@@ -134,7 +132,7 @@ async def _session(users: int, model, config) -> dict:
         "published": published,
         "seconds": seconds,
         "lags_ms": np.array(lags) * 1e3,
-        "view_width": shown,
+        "shown": (after["shown"] - before["shown"]) / seconds,
         "errors": errors,
     }
 
@@ -176,10 +174,10 @@ def measure(quick: bool = False) -> list[dict]:
                 "command": COMMAND,
             },
             {
-                "quantity": f"console, {who} miming: width of the annotated frame shown "
-                f"(a 640 px JPEG put {VIEW_PUT_HZ:g} times a second)",
-                "value": result["view_width"],
-                "unit": "px",
+                "quantity": f"console, {who} miming: annotated frames the page loaded and showed "
+                f"(a 640x480 JPEG put {VIEW_PUT_HZ:g} times a second)",
+                "value": f"{result['shown']:.1f}",
+                "unit": "frames/s",
                 "command": COMMAND,
             },
             {

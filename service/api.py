@@ -15,6 +15,7 @@ from __future__ import annotations
 import asyncio
 import hmac
 import json
+import math
 from dataclasses import asdict
 from typing import Annotated
 
@@ -143,7 +144,25 @@ def view(user: UserId, service: ServiceDep) -> Response:
 
 
 def _sse(event: dict) -> str:
-    return f"event: {event['type']}\ndata: {json.dumps(event, default=str)}\n\n"
+    """One server-sent event. JSON has no NaN or infinity (a browser's ``JSON.parse``
+    refuses them, and telemetry has them: PX4 reports an unknown battery as NaN), so a
+    non-finite number goes out as ``null``."""
+    try:
+        data = json.dumps(event, default=str, allow_nan=False)
+    except ValueError:
+        data = json.dumps(_finite(event), default=str, allow_nan=False)
+    return f"event: {event['type']}\ndata: {data}\n\n"
+
+
+def _finite(value: object) -> object:
+    """``value`` with every non-finite float replaced by None (dicts, lists, tuples)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value
 
 
 @read.get("/events")

@@ -12,7 +12,7 @@ its oldest event, so a slow browser never holds the service up. Event types (eac
 with ``"type"``; ``docs/console.md`` has their fields and measured rates):
 
 =============  ============================================================================
-``decision``   every decision of every user (one a ``hop``, 10 a second per user)
+``decision``   every decision of every user (one a window: 8.4 a second per user measured)
 ``intent``     every intent handed to the drone
 ``refusal``    every decision the safety gate refused, with its :class:`~service.types.Refusal`
 ``command``    every :class:`~service.types.CommandRecord` the drone adapter makes (the acks)

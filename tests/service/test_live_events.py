@@ -3,6 +3,7 @@ the console's static files, over real HTTP with joints and views arriving over r
 
 import asyncio
 import json
+import math
 
 import cv2
 import httpx
@@ -163,3 +164,13 @@ def test_the_console_is_served_and_an_open_stream_does_not_hold_up_shutdown(mode
 
     rest = asyncio.run(scenario())
     assert all(not line.startswith("event: hello") for line in rest)
+
+
+def test_an_event_with_a_non_finite_number_is_still_json_a_browser_reads():
+    from service.api import _sse
+
+    event = {"type": "status", "drone": {"battery_percent": float("nan"), "v": [1.0, -math.inf]}}
+    kind, data = _sse(event).strip().split("\n")
+    assert kind == "event: status"
+    parsed = json.loads(data[len("data: ") :], parse_constant=pytest.fail)  # no NaN literal
+    assert parsed["drone"] == {"battery_percent": None, "v": [1.0, None]}

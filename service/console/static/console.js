@@ -11,6 +11,7 @@ const PLOT_SPAN_S = 10;
 const TRAIL_S = 1.5; // the recogniser's window: the hand path it classifies
 const SILENCE_S = 5; // no event for this long (status comes 10 times a second): reconnect
 const PATH_POINTS = 5000;
+const LOG_ROWS = 500;
 
 const $ = (id) => document.getElementById(id);
 const clock = () => performance.now() / 1000;
@@ -26,7 +27,10 @@ const state = {
 
 // What the page received, by type: read by people (the footer) and by the benchmark.
 // lags: seconds from the service stamping a status event to the page handling it.
-const stats = { totals: Object.fromEntries(TYPES.map((t) => [t, 0])), rates: {}, hellos: 0, lags: [] };
+// viewsShown: annotated camera frames loaded and shown.
+const stats = {
+  totals: Object.fromEntries(TYPES.map((t) => [t, 0])), rates: {}, hellos: 0, lags: [], viewsShown: 0,
+};
 window.pantomimeConsole = stats;
 
 // -- the stream -------------------------------------------------------------------------------
@@ -119,6 +123,7 @@ const handlers = {
 
   intent(event) {
     state.rows.push({ intent: event, result: null });
+    if (state.rows.length > LOG_ROWS) state.rows.shift();
     if (state.users.has(event.source)) {
       const gate = state.users.get(event.source).card.querySelector(".gate");
       gate.textContent = `passed: ${label(event.action)} sent to the drone`;
@@ -133,7 +138,9 @@ const handlers = {
   },
 
   status(event) {
+    const before = JSON.stringify([state.status?.running, state.status?.waiting]);
     state.status = event;
+    if (JSON.stringify([event.running, event.waiting]) !== before) renderLog();
     stats.lags.push(Date.now() / 1000 - event.time);
     if (stats.lags.length > 600) stats.lags.shift();
     const drone = event.drone;
@@ -163,18 +170,30 @@ const handlers = {
 
   view(event) {
     const user = userOf(event.user);
-    const figure = user.card.querySelector(".camera");
-    const image = figure.querySelector("img");
     user.viewWanted = event.sequence;
-    if (user.viewLoading) return; // the next notice asks for the newest frame
-    user.viewLoading = true;
-    image.onload = image.onerror = () => {
-      user.viewLoading = false;
-      figure.hidden = false;
-    };
-    image.src = new URL(`../view/${encodeURIComponent(event.user)}?n=${event.sequence}`, location.href);
+    if (!user.viewLoading) loadView(user); // else: the newest is asked for once this is in
   },
 };
+
+/** Load the user's newest annotated frame into a new image and swap it in once it has
+ * loaded (no flicker), one request at a time (a slow link skips frames, never queues them). */
+function loadView(user) {
+  const figure = user.card.querySelector(".camera");
+  const sequence = user.viewWanted;
+  const next = new Image();
+  next.className = "frame";
+  next.alt = "the tracker's annotated camera frame";
+  user.viewLoading = true;
+  next.onload = () => {
+    figure.querySelector("img").replaceWith(next);
+    figure.hidden = false;
+    stats.viewsShown += 1;
+    user.viewLoading = false;
+    if (user.viewWanted !== sequence) loadView(user);
+  };
+  next.onerror = () => { user.viewLoading = false; };
+  next.src = new URL(`../view/${encodeURIComponent(user.name)}?n=${sequence}`, location.href);
+}
 
 /** Fill in the result of the oldest unresolved row for this record's intent. */
 function resolve(record) {
