@@ -128,6 +128,7 @@ async def _demo(mimes: tuple[str, ...], args: argparse.Namespace) -> int:
         )
         async with serving(settings, model=model, config=config) as (service, url):
             print(f"service: REST {url}/docs, Zenoh {endpoint}, vehicle {settings.drone_url}")
+            print(f"watch it in the operator's console: {url}/console/")
             assert service.drone is not None
             if not await service.drone.wait_connected(30.0):
                 print(f"demo FAILED: no vehicle connected on {vehicle}")

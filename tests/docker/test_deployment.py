@@ -156,6 +156,8 @@ def test_the_three_roles_find_each_other_as_separate_processes(compose, tmp_path
         assert metrics["frames_dropped"] == 0 and metrics["frames_rejected"] == 0
         assert metrics["intents"] == 0  # gesture control is off in the deployment settings
         assert _get(rest, "/drone")["armed"] is False
+        console = httpx.get(f"{rest}/console/", timeout=2.0)  # the operator's console
+        assert console.status_code == 200 and 'id="stop"' in console.text
     finally:
         for process in processes.values():
             if process.poll() is None:
@@ -169,6 +171,7 @@ def test_the_three_roles_find_each_other_as_separate_processes(compose, tmp_path
     # `pantomime serve` says what it recognises and that gestures do not fly it yet.
     said = logs["service"].read_text()
     assert "alice: take_off (confidence" in said and "gesture control off" in said
+    assert f"operator's console: open http://127.0.0.1:{ports[8000]}/console/" in said
     assert processes["service"].returncode == 0  # SIGINT is a clean stop
 
 
