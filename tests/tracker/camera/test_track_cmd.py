@@ -3,7 +3,6 @@ Zenoh on loopback, a recording on disk, an annotated video."""
 
 from __future__ import annotations
 
-import importlib.util
 import itertools
 
 import numpy as np
@@ -117,12 +116,37 @@ def test_the_command_line_reports_bad_input_in_one_line(tmp_path, capsys) -> Non
     assert (tmp_path / "full" / "keep.txt").read_text() == "mine"
 
 
-@pytest.mark.skipif(
-    importlib.util.find_spec("tracker.thesis") is not None, reason="the thesis model is installed"
-)
-def test_train_is_handed_to_the_thesis_model_and_thesis_falls_back_to_flat(asl_clip, capsys):
-    assert pantomime(["track", "train"]) == 2
-    assert "not available" in capsys.readouterr().err
-    path, _ = asl_clip("yes")
-    summary = track(TrackSettings(video=str(path), speed=0.0, max_frames=3, wait=0))
-    assert "flat stand-in" in summary.note and summary.frames == 3
+def test_the_thesis_backend_tracks_a_real_clip_into_the_service(
+    asl_clip, model, tmp_path, shared_data
+) -> None:
+    """The default backend end to end: front end + thesis pose model (a small one, trained
+    in seconds) -> frames the service's hub decodes and streams."""
+    import warnings
+
+    from contract.session import make_config
+    from service.hub import StreamHub
+    from service.zenoh_bridge import ZenohBridge
+    from tracker.thesis import TrainingConfig, save_model, train_model
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pose_model = train_model(
+            shared_data / "MSRC12",
+            TrainingConfig.small(),
+            subjects=("p01", "p02"),
+            limit_per_subject=2,
+        )
+    model_file = save_model(pose_model, tmp_path / "pose.npz")
+    path, frames = asl_clip("yes")
+    endpoint = loopback_endpoint()
+    hub = StreamHub(*model)
+    settings = TrackSettings(
+        video=str(path), user="erin", connect=(endpoint,), speed=0.0, model=str(model_file)
+    )
+    with ZenohBridge(hub, make_config(listen=[endpoint])):
+        summary = track(settings)
+        assert poll_until(lambda: hub.metrics.frames_in >= summary.published)
+    assert summary.note == "" and summary.published == len(frames)
+    assert hub.metrics.frames_dropped == 0 and hub.rejected_frames() == 0
+    assert summary.tracked >= 0.9 * len(frames)
+    assert hub.history("erin")  # the stream made decisions from the thesis tracker's joints
