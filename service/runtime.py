@@ -238,6 +238,8 @@ class Service:
             frame = decode_frame(payload)
         except PayloadError:
             return  # the hub has counted it
+        if self.hub.seconds_since_frame(user) == float("inf"):
+            return  # a user the hub turned away (more than max_users)
         joints = {
             name: None if np.isnan(p).any() else [round(float(c), 3) for c in p]
             for name, p in zip(JOINTS, frame.positions, strict=True)

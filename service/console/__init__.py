@@ -7,7 +7,8 @@ REST control endpoints (:mod:`service.api`); ``docs/console.md`` describes what 
 its stop policy and the update rates measured in a real browser.
 
 ``static/console.js`` owns the stream and the page's state, ``static/draw.js`` the
-canvases (skeleton views, probability plot, field map), ``static/control.js`` the buttons.
+canvases (skeleton views, probability plot, field map), ``static/commands.js`` the command
+log, ``static/control.js`` the buttons and keys.
 """
 
 from pathlib import Path

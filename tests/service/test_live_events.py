@@ -151,7 +151,7 @@ def test_the_console_is_served_and_an_open_stream_does_not_hold_up_shutdown(mode
                 assert home.status_code in (302, 307) and home.headers["location"] == "/console/"
                 page = await http.get(f"{url}/console/")
                 assert page.status_code == 200 and 'id="stop"' in page.text
-                for asset in ("console.js", "draw.js", "control.js", "console.css"):
+                for asset in ("console.js", "draw.js", "commands.js", "control.js", "console.css"):
                     reply = await http.get(f"{url}/console/{asset}")
                     assert reply.status_code == 200 and reply.text, asset
                 stream = await http.send(http.build_request("GET", f"{url}/events"), stream=True)

@@ -4,6 +4,7 @@
 // (a restarted service sends a fresh "hello", which resets everything).
 
 import { colourOf, drawMap, drawProbabilities, drawSkeleton } from "./draw.js";
+import { CommandLog } from "./commands.js";
 import { setupControl } from "./control.js";
 
 const TYPES = ["hello", "decision", "intent", "refusal", "command", "status", "skeleton", "view"];
@@ -11,17 +12,16 @@ const PLOT_SPAN_S = 10;
 const TRAIL_S = 1.5; // the recogniser's window: the hand path it classifies
 const SILENCE_S = 5; // no event for this long (status comes 10 times a second): reconnect
 const PATH_POINTS = 5000;
-const LOG_ROWS = 500;
 
 const $ = (id) => document.getElementById(id);
 const clock = () => performance.now() / 1000;
+const log = new CommandLog($("commands").tBodies[0], (name) => label(name));
 
 const state = {
   hello: null,
   status: null,
   users: new Map(), // name -> the user's card and what it shows
   path: [], // the drone's [north, east], newest last
-  rows: [], // the command log: {intent, result, duration}, oldest first
   dirty: true,
 };
 
@@ -77,10 +77,10 @@ const handlers = {
     for (const user of state.users.values()) user.card.remove();
     state.users.clear();
     state.path = [];
-    state.rows = [];
+    log.reset();
     for (const [name, decision] of Object.entries(event.decisions)) handlers.decision(decision, name);
-    for (const intent of event.intents) state.rows.push({ intent, result: null });
-    for (const record of event.commands) resolve(record);
+    for (const intent of event.intents) log.addIntent(intent);
+    for (const record of event.commands) log.addRecord(record);
     for (const [name, sequence] of Object.entries(event.views)) handlers.view({ user: name, sequence });
     $("fence-key").textContent = `geofence ${event.settings.geofence_radius_m} m`;
     handlers.status(event.status);
@@ -122,8 +122,7 @@ const handlers = {
   },
 
   intent(event) {
-    state.rows.push({ intent: event, result: null });
-    if (state.rows.length > LOG_ROWS) state.rows.shift();
+    log.addIntent(event);
     if (state.users.has(event.source)) {
       const gate = state.users.get(event.source).card.querySelector(".gate");
       gate.textContent = `passed: ${label(event.action)} sent to the drone`;
@@ -133,7 +132,7 @@ const handlers = {
   },
 
   command(event) {
-    resolve(event);
+    log.addRecord(event);
     renderLog();
   },
 
@@ -193,15 +192,6 @@ function loadView(user) {
   };
   next.onerror = () => { user.viewLoading = false; };
   next.src = new URL(`../view/${encodeURIComponent(user.name)}?n=${sequence}`, location.href);
-}
-
-/** Fill in the result of the oldest unresolved row for this record's intent. */
-function resolve(record) {
-  const i = record.intent;
-  const row = state.rows.find((r) => r.result === null && r.intent.action === i.action
-    && r.intent.source === i.source && r.intent.reason === i.reason);
-  if (row) Object.assign(row, { result: record.result, duration: record.duration_s });
-  else state.rows.push({ intent: { ...i, time: record.started }, result: record.result, duration: record.duration_s });
 }
 
 // -- people -----------------------------------------------------------------------------------
@@ -314,35 +304,7 @@ function showControl(control, refusals) {
 }
 
 function renderLog() {
-  const body = $("commands").tBodies[0];
-  const running = state.status?.running;
-  const rows = state.rows.slice(-60).reverse().map((row) => {
-    const tr = document.createElement("tr");
-    const time = new Date(row.intent.time * 1000).toLocaleTimeString([], { hour12: false });
-    const action = document.createElement("td");
-    action.textContent = label(row.intent.action);
-    if (row.intent.reason) {
-      const why = document.createElement("span");
-      why.className = "why";
-      why.textContent = row.intent.reason;
-      action.append(why);
-    }
-    const result = document.createElement("td");
-    result.className = "result";
-    const pending = running && running.action === row.intent.action && running.reason === row.intent.reason;
-    result.textContent = row.result ?? (pending ? "running…" : "requested");
-    if (row.result !== null && row.duration !== undefined && row.result === "ok") result.textContent += ` (${row.duration.toFixed(1)} s)`;
-    result.dataset.kind = row.result === null ? "pending" : row.result.split(/[: ]/)[0];
-    tr.append(cell(time), action, cell(row.intent.source), result);
-    return tr;
-  });
-  body.replaceChildren(...rows);
-}
-
-function cell(text) {
-  const td = document.createElement("td");
-  td.textContent = text;
-  return td;
+  log.render(state.status?.running);
 }
 
 // -- drawing and rates --------------------------------------------------------------------------
