@@ -30,25 +30,15 @@ import sys
 import threading
 from collections.abc import Callable
 
+from tracker.track_cmd import add_tracking_options
+
 USER = "pilot"
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    source = parser.add_mutually_exclusive_group()
-    source.add_argument("--camera", type=int, metavar="N", help="OpenCV camera index (default 0)")
-    source.add_argument("--video", metavar="FILE", help="replay a video instead of a camera")
-    source.add_argument("--images", metavar="FOLDER", help="replay a folder of images")
-    parser.add_argument("--backend", default="thesis", choices=("thesis", "flat", "blazepose"))
-    parser.add_argument("--model", help="the thesis pose model file")
+    add_tracking_options(parser, user=USER)
     parser.add_argument("--no-train", action="store_true", help="never train a missing model")
-    parser.add_argument("--user", default=USER, help="user id the person is tracked as")
     parser.add_argument("--vehicle", help="MAVSDK URL of an external autopilot (default: sim)")
-    parser.add_argument(
-        "--camera-pose",
-        metavar="N,E,D,YAW,PITCH|FILE.toml",
-        help="the camera in the field frame: summons fly to the person",
-    )
-    parser.add_argument("--view", metavar="FILE", help="also write the annotated video")
     parser.add_argument("--port", type=int, default=8000, help="REST and console port")
     parser.add_argument("--fly", action="store_true", help="give the user control, gestures on")
     parser.add_argument(

@@ -234,28 +234,33 @@ def _save(settings: TrackSettings, times, positions, backend: str) -> Path:
 # -- command line ------------------------------------------------------------------------------
 
 
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "action", nargs="?", choices=["train"], help="train: build the thesis pose model"
-    )
-    parser.add_argument("train_args", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+def add_tracking_options(parser: argparse.ArgumentParser, user: str) -> None:
+    """The options every command that runs the camera tracker takes (``track``, ``live``)."""
     source = parser.add_mutually_exclusive_group()
     source.add_argument("--camera", type=int, metavar="N", help="OpenCV camera index (live)")
     source.add_argument("--video", metavar="FILE", help="a video file (replayed losslessly)")
     source.add_argument("--images", metavar="FOLDER", help="a folder of images, in name order")
     parser.add_argument("--backend", default="thesis", choices=("thesis", "flat", "blazepose"))
     parser.add_argument("--model", help="the thesis pose model file (pantomime track train)")
-    parser.add_argument("--user", default="alice", help="user id the frames are published as")
-    parser.add_argument("--connect", action="append", help="Zenoh endpoint, e.g. tcp/host:7447")
-    parser.add_argument("--mode", default="peer", choices=("peer", "client"))
-    parser.add_argument("--save", metavar="FOLDER", help="also write the joints as a recording")
+    parser.add_argument("--user", default=user, help="user id the person is tracked as")
     parser.add_argument("--view", metavar="FILE", help="write an annotated video (.mp4, .avi)")
     parser.add_argument(
         "--camera-pose",
         metavar="N,E,D,YAW,PITCH|FILE.toml",
         help="the camera in the field frame (NED m from the field origin, degrees): "
-        "frames carry user_ned",
+        "frames carry user_ned, so summons fly to the person",
     )
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "action", nargs="?", choices=["train"], help="train: build the thesis pose model"
+    )
+    parser.add_argument("train_args", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+    add_tracking_options(parser, user="alice")
+    parser.add_argument("--connect", action="append", help="Zenoh endpoint, e.g. tcp/host:7447")
+    parser.add_argument("--mode", default="peer", choices=("peer", "client"))
+    parser.add_argument("--save", metavar="FOLDER", help="also write the joints as a recording")
     parser.add_argument("--focal", type=float, help="focal length in pixels (default ~63° FOV)")
     parser.add_argument(
         "--speed", type=float, default=1.0, help="replay speed-up; 0 = as fast as possible"

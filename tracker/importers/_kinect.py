@@ -66,7 +66,7 @@ KINECT_V2_JOINTS: tuple[str, ...] = (
 )
 """Kinect for Windows v2 ``JointType`` order."""
 
-_LIMBS = {
+LIMBS: dict[str, str] = {  # the arm joints, canonical name -> Kinect SDK name
     "shoulder_left": "ShoulderLeft",
     "shoulder_right": "ShoulderRight",
     "elbow_left": "ElbowLeft",
@@ -81,7 +81,7 @@ V1_TO_CANONICAL: dict[str, str] = {
     "head": "Head",
     "neck": "ShoulderCenter",
     "torso": "Spine",
-    **_LIMBS,
+    **LIMBS,
 }
 """Canonical joint -> Kinect v1 joint."""
 
@@ -91,7 +91,7 @@ V2_TO_CANONICAL: dict[str, str] = {
     # the same gesture gives the same neck from either sensor. (v2's Neck is ~10 cm higher.)
     "neck": "SpineShoulder",
     "torso": "SpineMid",
-    **_LIMBS,
+    **LIMBS,
 }
 """Canonical joint -> Kinect v2 joint."""
 

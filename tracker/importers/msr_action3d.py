@@ -38,6 +38,7 @@ import numpy as np
 from recogniser.joints import JOINTS, kinect_to_canonical
 from recogniser.track import JointTrack, RecordingError
 
+from ._kinect import LIMBS
 from ._table import read_table
 
 FRAME_RATE = 15.0
@@ -106,17 +107,7 @@ NECK_FRACTION = 0.28
 distances."""
 
 _NAME = re.compile(r"^a(\d+)_(s\d+)_(e\d+)_skeleton3D\.txt$", re.IGNORECASE)
-_MEASURED = {
-    "head": "Head",
-    "shoulder_left": "ShoulderLeft",
-    "shoulder_right": "ShoulderRight",
-    "elbow_left": "ElbowLeft",
-    "elbow_right": "ElbowRight",
-    "wrist_left": "WristLeft",
-    "wrist_right": "WristRight",
-    "hand_left": "HandLeft",
-    "hand_right": "HandRight",
-}
+_MEASURED = {"head": "Head", **LIMBS}  # what this skeleton measures (torso, neck derived)
 
 
 def load_msr_action3d(path: str | Path) -> JointTrack:
