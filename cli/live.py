@@ -38,6 +38,7 @@ VIEW_HZ = 5.0  # annotated camera frames a second for the operator's console
 
 def configure(parser: argparse.ArgumentParser) -> None:
     add_tracking_options(parser, user=USER)
+    parser.set_defaults(publish_view=VIEW_HZ)  # the console shows the camera by default
     parser.add_argument("--no-train", action="store_true", help="never train a missing model")
     parser.add_argument("--vehicle", help="MAVSDK URL of an external autopilot (default: sim)")
     parser.add_argument("--port", type=int, default=8000, help="REST and console port")
@@ -152,7 +153,7 @@ def _track(args: argparse.Namespace, endpoint: str, done: threading.Event) -> No
             user=args.user,
             connect=(endpoint,),
             view=args.view,
-            publish_view=VIEW_HZ,
+            publish_view=args.publish_view,
             camera_pose=CameraPose.parse(args.camera_pose) if args.camera_pose else None,
             model=args.model,
             speed=args.speed,
