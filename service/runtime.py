@@ -360,7 +360,7 @@ class Service:
                 "geofence_radius_m": s.geofence_radius_m,
                 "user_position_ned": list(s.user_position_ned),
                 "max_height_m": s.max_height_m,
-                "min_confidence": s.min_confidence,
+                "enter_threshold": self.hub.config.enter_threshold,
                 "orbit_radius_m": s.orbit_radius_m,
                 "summon_stop_distance_m": s.summon_stop_distance_m,
                 "stall_s": s.stall_s,

@@ -43,8 +43,8 @@ while the drone is in the air yields one ``hover`` (not one per tick) until the 
 healthy again. Lost tracking is the stream's :attr:`~recogniser.types.Reason.TRACKING_LOST`:
 the person's body (shoulders, else neck, else torso) is not tracked in the newest window. A
 hand out of sight, an arm lowered, a joint a tracker lists but never sends are not lost
-tracking: an orbit under way goes on. :meth:`SafetyGate.stop` always works: it latches gesture control off and
-returns a ``stop`` intent.
+tracking: an orbit under way goes on. :meth:`SafetyGate.stop` always works: it latches
+gesture control off and returns a ``stop`` intent.
 
 >>> from recogniser.types import Decision
 >>> gate = SafetyGate(SafetySettings(gesture_control=True))

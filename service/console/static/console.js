@@ -319,7 +319,7 @@ function draw() {
       drawSkeleton(user.card.querySelector(".front"), user.joints, "front", joint, trail);
       drawSkeleton(user.card.querySelector(".top"), user.joints, "top", joint, trail);
       drawProbabilities(user.card.querySelector(".probabilities"), user.history, user.names,
-        now, state.hello.settings.min_confidence ?? 0, PLOT_SPAN_S);
+        now, state.hello.settings.enter_threshold ?? 0, PLOT_SPAN_S);
     }
     const s = state.hello.settings;
     const running = state.status?.running;

@@ -142,7 +142,7 @@ export function drawSkeleton(canvas, joints, view, isolated, trail) {
  * @param {{t: number, p: Object<string, number>}[]} history  t in seconds (page clock)
  * @param {string[]} names  behaviours then no_gesture, in legend order
  * @param {number} now  the page clock (s)
- * @param {number} gate  the safety gate's min_confidence, drawn dashed
+ * @param {number} gate  the recogniser's enter threshold (the vote a behaviour needs), dashed
  */
 export function drawProbabilities(canvas, history, names, now, gate, span = 10) {
   const { ctx, width, height } = prepare(canvas);
