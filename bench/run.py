@@ -25,6 +25,7 @@ MODULES = (
     "tracker_pose_bench",
     "flight_bench",
     "console_bench",
+    "people_bench",
 )
 
 

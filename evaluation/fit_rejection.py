@@ -5,9 +5,11 @@ Data (tuning parts only, :mod:`evaluation.splits`)
 * **fit**: the people generator's mime sessions, tuning seeds 100-299 (1000 mimes; the
   everyday motion between them counts as everyday motion), seeds 300-399 drawn with the
   wider stroke ranges :data:`evaluation.strokes.WIDE` (bigger, higher, further out, as the
-  real tuning circles were drawn), and everyday sessions, seeds 100-199 (60 s each); the real tuning parts: MSR Action3D s01-s02 (the a09 circles as
-  mimes, weighted ``--real-weight`` times: six takes against a thousand generated mimes; the
-  other actions as everyday motion), MSRC-12 p01-p15, UTKinect s01-s05.
+  real tuning circles were drawn), everyday sessions, seeds 100-199 (60 s each), and our
+  scripted person, seeds 100-159 (the tests' and the evaluation's are 0-19); the real tuning
+  parts: MSR Action3D s01-s02 (the a09 circles as mimes, weighted ``--real-weight`` times:
+  six takes against a thousand generated mimes; the other actions as everyday motion),
+  MSRC-12 p01-p15, UTKinect s01-s05.
 * **curve**: the generator's tuning seeds 0-39 (mime and everyday sessions, the rows the
   evaluation reports as tuning), never fitted on; and the real tuning parts, each subject
   scored by a model fitted without that subject (three folds by subject), so the curve says
@@ -19,8 +21,10 @@ tree ensemble per leading behaviour is fitted with per-behaviour balanced weight
 (:class:`recogniser.rejection.MimeRejection`). The threshold is the point of the
 cross-validated tuning curve that commands the most mimes while the real everyday motion
 gets at most ``--motion`` false motion commands and ``--hover`` false hovers an hour (half
-the targets of issue 10: 1 and 6). ``--write`` stores the trees fitted on all of the fit
-data, and the threshold, in ``recogniser/rejection_parameters.py``.
+the targets of issue 10: 1 and 6) and at most ``--wrong`` of the mimes (1 %, issue 10's
+target) get a wrong behaviour: a wrong command flies the drone somewhere nobody asked.
+``--write`` stores the trees fitted on all of the fit data, and the threshold, in
+``recogniser/rejection_parameters.py``.
 
 ``--cache FILE`` keeps the recorded windows (a pickle) so a refit does not record again: it
 must be made again whenever the stream's front end changes.
@@ -33,7 +37,7 @@ import pickle
 import pprint
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -53,6 +57,7 @@ PARAMETERS = Path(__file__).resolve().parent.parent / "recogniser" / "rejection_
 FIT_MIME_SEEDS = range(100, 300)
 FIT_WIDE_SEEDS = range(300, 400)
 FIT_EVERYDAY_SEEDS = range(100, 200)
+FIT_SCRIPTED_SEEDS = range(100, 160)
 CURVE_SEEDS = range(0, 40)
 REAL_MIMES = "real mimes"
 REAL_EVERYDAY = "real everyday"
@@ -70,17 +75,29 @@ def tuning_cases(data: Path) -> Iterator[tuple[str, Case]]:
         for seed in tuning_seeds(seeds):
             if mimes:
                 session = people.mime_session(seed, ranges=ranges)
-                case = Case(f"people:{seed}", session.track, session.mimes, session.non_mimes,
-                            group=session.tracker.joint_set)
+                case = Case(
+                    f"people:{seed}",
+                    session.track,
+                    session.mimes,
+                    session.non_mimes,
+                    group=session.tracker.joint_set,
+                )
             else:
                 session = people.everyday_session(seed)
-                case = Case(f"everyday:{seed}", session.track, (), session.non_mimes,
-                            group=session.tracker.joint_set)
+                case = Case(
+                    f"everyday:{seed}",
+                    session.track,
+                    (),
+                    session.non_mimes,
+                    group=session.tracker.joint_set,
+                )
             yield group, case
 
     yield from generated(FIT_MIME_SEEDS, "fit mimes", True)
     yield from generated(FIT_WIDE_SEEDS, "fit wide mimes", True, strokes.WIDE)
     yield from generated(FIT_EVERYDAY_SEEDS, "fit everyday", False)
+    for case in cases.scripted(FIT_SCRIPTED_SEEDS):
+        yield "fit scripted", case
     yield from generated(CURVE_SEEDS, "mimes", True)
     yield from generated(CURVE_SEEDS, "everyday", False)
     for case in cases.msr_action3d(data, Part.TUNING, circles=True):
@@ -112,7 +129,7 @@ def fold_of(recording: Recording) -> int:
 
 
 def training_set(
-    groups: dict[str, Sequence[Recording]],
+    groups: Mapping[str, Sequence[Recording]],
     classes: Sequence[str],
     real_weight: float,
     leave_out: int | None = None,
@@ -120,7 +137,14 @@ def training_set(
     """Features, leaders, labels and balanced weights of every labelled candidate of the fit
     data (the real parts without fold ``leave_out``)."""
     features, leaders, labels, weights = [], [], [], []
-    for group in ("fit mimes", "fit wide mimes", "fit everyday", REAL_MIMES, REAL_EVERYDAY):
+    for group in (
+        "fit mimes",
+        "fit wide mimes",
+        "fit everyday",
+        "fit scripted",
+        REAL_MIMES,
+        REAL_EVERYDAY,
+    ):
         for recording in groups.get(group, ()):
             if group in (REAL_MIMES, REAL_EVERYDAY) and fold_of(recording) == leave_out:
                 continue
@@ -149,18 +173,18 @@ def balanced(leaders: np.ndarray, labels: np.ndarray, weights: np.ndarray) -> np
 
 
 def fit(
-    groups: dict[str, Sequence[Recording]],
+    groups: Mapping[str, Sequence[Recording]],
     classes: Sequence[str],
     real_weight: float,
     n_trees: int,
     leave_out: int | None = None,
 ) -> MimeRejection:
     X, leaders, labels, weights = training_set(groups, classes, real_weight, leave_out)
-    return MimeRejection.fit(X, leaders, labels, weights, n_trees=n_trees)
+    return MimeRejection.fit(X, list(leaders), labels, weights, n_trees=n_trees)
 
 
 def cross_validated_curve(
-    groups: dict[str, Sequence[Recording]],
+    groups: Mapping[str, Sequence[Recording]],
     model: BehaviourModel,
     config: RecogniserConfig,
     real_weight: float,
@@ -187,7 +211,8 @@ def write_parameters(rejection: MimeRejection, threshold: float, command: str) -
     text = pprint.pformat(rejection.as_dict(), width=96, compact=True, sort_dicts=False)
     PARAMETERS.write_text(
         '"""Fitted parameters of :mod:`recogniser.rejection` and the threshold chosen for them\n'
-        f"(written by ``{command}``; do not edit by hand).\"\"\"\n\n"
+        f'(written by ``{command}``; do not edit by hand)."""\n\n'
+        "from math import inf  # a leaf's threshold may be infinite\n\n"
         f"THRESHOLD = {threshold!r}\n\n"
         f"PARAMETERS: dict = {text}\n"
     )
@@ -199,21 +224,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--trees", type=int, default=100)
     parser.add_argument("--motion", type=float, default=0.5, help="false motion /h allowed")
     parser.add_argument("--hover", type=float, default=3.0, help="false hovers /h allowed")
+    parser.add_argument(
+        "--wrong",
+        type=float,
+        default=0.01,
+        help="wrong behaviours allowed, a fraction of the mimes",
+    )
     parser.add_argument("--cache", type=Path)
     parser.add_argument("--write", action="store_true")
     args = parser.parse_args(argv)
     from service.library import train
 
     model, config = train()
+    groups: dict[str, list[Recording]] = {}
     if args.cache is not None and args.cache.exists():
         groups = pickle.loads(args.cache.read_bytes())
-    else:
-        groups = record_groups(tuning_cases(shared_data()), model, config)
+    # Record what the cache lacks (a group added since it was written).
+    missing = (item for item in tuning_cases(shared_data()) if item[0] not in groups)
+    new = record_groups(missing, model, config)
+    if new:
+        groups.update(new)
         if args.cache is not None:
             args.cache.write_bytes(pickle.dumps(groups))
-    points = cross_validated_curve(groups, model, config, args.real_weight, args.trees,
-                                   operating_curve.THRESHOLDS)
-    chosen = operating_curve.choose(points, args.motion, args.hover)
+    points = cross_validated_curve(
+        groups, model, config, args.real_weight, args.trees, operating_curve.THRESHOLDS
+    )
+    chosen = operating_curve.choose(points, args.motion, args.hover, args.wrong)
     print(operating_curve.table(points, chosen))
     print(f"\nchosen threshold {chosen.threshold}")
     if args.write:

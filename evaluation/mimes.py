@@ -335,8 +335,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         result = evaluate(source, produce)
         print(f"{source.name}, {source.part}: {result.seconds:.0f} s", file=sys.stderr, flush=True)
         results.append(result)
-    command = COMMAND + (" --quick" if args.quick else "") + (
-        " --path offline" if args.path == "offline" else ""
+    command = (
+        COMMAND
+        + (" --quick" if args.quick else "")
+        + (" --path offline" if args.path == "offline" else "")
     )
     how = (
         "through the service's hub and safety gate (default settings, the stand-in drone)"

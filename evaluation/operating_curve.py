@@ -22,7 +22,20 @@ from .scoring import RecordingScore, Summary, score_recording
 from .windows import Recording, replay
 
 THRESHOLDS: tuple[float, ...] = (
-    0.1, 0.3, 0.5, 0.6, 0.7, 0.75, 0.8, 0.85, 0.9, 0.93, 0.95, 0.97, 0.98, 0.99,
+    0.1,
+    0.3,
+    0.5,
+    0.6,
+    0.7,
+    0.75,
+    0.8,
+    0.85,
+    0.9,
+    0.93,
+    0.95,
+    0.97,
+    0.98,
+    0.99,
 )
 GROUPS = ("mimes", "real mimes", "everyday", "real everyday")
 """Generated mimes, real mimes, generated everyday motion, real everyday motion."""
@@ -89,21 +102,35 @@ def merge(points: Sequence[Point]) -> Point:
     return Point(points[0].threshold, scores)
 
 
-def choose(points: Sequence[Point], motion_per_hour: float, hover_per_hour: float) -> Point:
+def choose(
+    points: Sequence[Point], motion_per_hour: float, hover_per_hour: float, wrong: float = 0.01
+) -> Point:
     """The point with the most mimes commanded (generated and real) whose false motion and
-    false hovers an hour of real everyday motion stay within the limits; ties go to the
-    higher threshold. With none within them, the one with the fewest false motion commands."""
+    false hovers an hour of real everyday motion, and whose wrong behaviours (a fraction of
+    the mimes), stay within the limits; ties go to the higher threshold. With none within
+    them, the one with the fewest false motion commands and wrong behaviours."""
+
+    def wrong_fraction(p: Point) -> float:
+        mimes, real = p.summary("mimes"), p.summary("real mimes")
+        return (mimes.wrong + real.wrong) / max(mimes.mimes + real.mimes, 1)
 
     def within(p: Point) -> bool:
         real = p.summary("real everyday")
         return (
             real.false_motion_per_hour <= motion_per_hour
             and real.false_hover_per_hour <= hover_per_hour
+            and wrong_fraction(p) <= wrong
         )
 
     ok = [p for p in points if within(p)]
     if not ok:
-        return min(points, key=lambda p: (p.summary("real everyday").false_motion, -p.threshold))
+        return min(
+            points,
+            key=lambda p: (
+                p.summary("real everyday").false_motion + wrong_fraction(p),
+                -p.threshold,
+            ),
+        )
     return max(ok, key=lambda p: (p.recall, p.threshold))
 
 

@@ -58,7 +58,7 @@ def describe(name: str, part: str, track: JointTrack, config: RecogniserConfig) 
     body = moving.path
     inside = (track.times >= start) & (track.times <= end)
     raised = moving.tracked & (moving.elevation >= config.active_elevation)
-    n = int(round((track.times[-1] - track.times[0]) / SAMPLE_DT)) + 1
+    n = round((track.times[-1] - track.times[0]) / SAMPLE_DT) + 1
     even = resample(track.times, body, n)
     extent = np.ptp(body[inside], axis=0)
     return RealMime(

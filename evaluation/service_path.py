@@ -44,10 +44,19 @@ from service.types import DroneState
 from .scoring import Emission
 
 USER = "person"
+# Positions in the field frame too: the gate aims and checks in it (service.frames); a state
+# with only the autopilot's local position refuses every summon and circle (no position).
 AIRBORNE = DroneState(
-    connected=True, armed=True, in_air=True, position_ned=(8.0, 0.0, -3.0), health_ok=True
+    connected=True,
+    armed=True,
+    in_air=True,
+    position_ned=(8.0, 0.0, -3.0),
+    field_ned=(8.0, 0.0, -3.0),
+    health_ok=True,
 )
-GROUNDED = DroneState(connected=True, position_ned=(0.0, 0.0, 0.0), health_ok=True)
+GROUNDED = DroneState(
+    connected=True, position_ned=(0.0, 0.0, 0.0), field_ned=(0.0, 0.0, 0.0), health_ok=True
+)
 
 
 def stand_in(behaviour: str) -> DroneState:

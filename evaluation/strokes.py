@@ -77,9 +77,7 @@ class Stroke:
         return (len(self.path) - 1) * DT
 
 
-def amplitude(
-    body: Body, rng: np.random.Generator, ranges: StrokeRanges = DEFAULT_RANGES
-) -> float:
+def amplitude(body: Body, rng: np.random.Generator, ranges: StrokeRanges = DEFAULT_RANGES) -> float:
     """A stroke's size: 0.1-0.6 m, the top scaled down for people under 1.75 m."""
     low, high = ranges.amplitude
     return float(rng.uniform(low, max(low, high * min(1.0, body.scale))))

@@ -29,10 +29,10 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from recogniser.config import RecogniserConfig
+from recogniser.joints import JOINTS
 from recogniser.model import BehaviourModel
 from recogniser.observe import Candidate, Observation, WindowObserver, select
 from recogniser.rejection import MimeRejection
-from recogniser.joints import JOINTS
 from recogniser.streaming import DecisionMaker
 from recogniser.types import Reason
 

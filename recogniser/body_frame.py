@@ -109,14 +109,21 @@ class BodyFrame:
         """The same body frame over frames ``first:`` (a shorter window ending at the same
         time): same reference, facing and arm length, coverage recomputed."""
         hands = {
-            name: Hand(h.joint, h.path[first:], h.elevation[first:], h.reach[first:],
-                       h.outward[first:], h.tracked[first:])
+            name: Hand(
+                h.joint,
+                h.path[first:],
+                h.elevation[first:],
+                h.reach[first:],
+                h.outward[first:],
+                h.tracked[first:],
+            )
             for name, h in self.hands.items()
         }
         referenced = self.referenced[first:]
         coverage = float(referenced.mean()) if referenced.size else 0.0
-        return BodyFrame(self.reference, coverage, self.yaw, self.arm, hands,
-                         self.head[first:], referenced)
+        return BodyFrame(
+            self.reference, coverage, self.yaw, self.arm, hands, self.head[first:], referenced
+        )
 
 
 def _rotation(yaw: float) -> np.ndarray:

@@ -16,6 +16,7 @@ from dataclasses import asdict, dataclass, field
 
 from .joints import HANDS
 from .normalise import HUMAN_SCALE_FLOOR, ROBOT_SCALE_FLOOR
+from .rejection_parameters import THRESHOLD as REJECTION_THRESHOLD
 
 
 @dataclass(frozen=True)
@@ -83,7 +84,7 @@ class RecogniserConfig:
     min_coverage: float = 0.8
     max_gap: float = 0.5
     max_speed: float = 6.1
-    rejection_threshold: float = 0.5
+    rejection_threshold: float = REJECTION_THRESHOLD
     votes: int = 7
     enter_threshold: float = 0.6
     exit_threshold: float = 0.4
@@ -136,9 +137,18 @@ def _check(c: RecogniserConfig) -> None:
     for name in ("active_elevation", "other_elevation"):
         need(-1 <= finite(name) <= 1, name, "must be in [-1, 1] (arm lengths from the shoulder)")
     need(c.origin in ("start", "mean"), "origin", "must be 'start' or 'mean'")
-    need(bool(c.candidates) and all(isinstance(j, str) for j in c.candidates), "candidates",
-         "must name at least one joint")
-    need(bool(c.windows) and all(math.isfinite(w) and w > 0 for w in c.windows), "windows",
-         "must be positive seconds")
-    need(all(math.isfinite(s) and s >= 0 for _, s in c.behaviour_dwell), "behaviour_dwell",
-         "must be (behaviour, seconds >= 0) pairs")
+    need(
+        bool(c.candidates) and all(isinstance(j, str) for j in c.candidates),
+        "candidates",
+        "must name at least one joint",
+    )
+    need(
+        bool(c.windows) and all(math.isfinite(w) and w > 0 for w in c.windows),
+        "windows",
+        "must be positive seconds",
+    )
+    need(
+        all(math.isfinite(s) and s >= 0 for _, s in c.behaviour_dwell),
+        "behaviour_dwell",
+        "must be (behaviour, seconds >= 0) pairs",
+    )

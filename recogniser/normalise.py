@@ -150,6 +150,6 @@ def newest_stroke(path: np.ndarray, dt: float, min_speed: float = 0.05) -> tuple
     moving = np.flatnonzero(np.abs(along) > min_speed)
     changes = moving[1:][np.diff(np.sign(along[moving])) != 0]
     if len(changes) < 2:
-        return points, int(len(changes))
+        return points, len(changes)
     first = int(changes[-1]) + 1  # velocity sample k spans smooth k..k+1, i.e. path k+1..k+2
-    return points[min(first, len(points) - 4) :], int(len(changes))
+    return points[min(first, len(points) - 4) :], len(changes)

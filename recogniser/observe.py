@@ -143,8 +143,13 @@ class WindowObserver:
         c = self.config
         start = int(np.searchsorted(times, now - self._scales[-1]))
         times = times[start:]
-        whole = body_frame(positions[start:], self.joint_names, c.candidates, c.min_coverage,
-                           self.offsets) if len(times) else None
+        whole = (
+            body_frame(
+                positions[start:], self.joint_names, c.candidates, c.min_coverage, self.offsets
+            )
+            if len(times)
+            else None
+        )
         for k, scale in enumerate(self._scales):
             first = int(np.searchsorted(times, now - scale))
             t = times[first:]
@@ -167,7 +172,8 @@ class WindowObserver:
         if not tracked:
             return None, Reason.HAND_LOST
         active = [
-            h for h in tracked.values()
+            h
+            for h in tracked.values()
             if np.mean(h.tracked & (h.elevation >= c.active_elevation)) >= c.active_fraction
         ]
         if not active:
@@ -176,8 +182,10 @@ class WindowObserver:
             # A hand on the hip is active (it is not hanging) but not raised: only a second
             # hand raised to about the torso breaks the one-hand rule.
             raised = [
-                h for h in body.hands.values()
-                if np.mean(h.tracked & (h.elevation >= c.other_elevation)) >= c.other_raised_fraction
+                h
+                for h in body.hands.values()
+                if np.mean(h.tracked & (h.elevation >= c.other_elevation))
+                >= c.other_raised_fraction
             ]
             if len(raised) > 1:
                 return None, Reason.BOTH_HANDS_RAISED
@@ -196,7 +204,7 @@ class WindowObserver:
         hand, reason = self._hand(body)
         if hand is None:
             return reason
-        n = max(int(round(scale / SAMPLE_DT)) + 1, 4)
+        n = max(round(scale / SAMPLE_DT) + 1, 4)
         try:
             path = resample(t, hand.path, n, now - scale, now, max_gap=c.max_gap)
         except GapError:
@@ -211,7 +219,9 @@ class WindowObserver:
         cut, turns = newest_turns(level, c.circle_turns)
         stroke, reversals = newest_stroke(path, scale / (n - 1))
         # (hypothesis, path, the one leader it is kept for: None = any)
-        hypotheses = [(Hypothesis.AS_IS, _evenly(path, c.length), None)]
+        hypotheses: list[tuple[Hypothesis, np.ndarray, int | None]] = [
+            (Hypothesis.AS_IS, _evenly(path, c.length), None)
+        ]
         if c.align_circles and self._circle is not None:
             hypotheses.append((Hypothesis.CIRCLE, _evenly(cut, c.length), self._circle))
         if c.newest_stroke and reversals >= 2 and self._summon is not None:
@@ -244,8 +254,18 @@ class WindowObserver:
             mime = 1.0
             if self.rejection is not None:
                 mime = self.rejection.probability(features, model.classes[leader])
-            out.append(Candidate(scale, hypothesis, hand.joint, leader, posterior, features, mime,
-                                 float(novelty[leader])))
+            out.append(
+                Candidate(
+                    scale,
+                    hypothesis,
+                    hand.joint,
+                    leader,
+                    posterior,
+                    features,
+                    mime,
+                    float(novelty[leader]),
+                )
+            )
         return Reason.NOT_A_MIME
 
 

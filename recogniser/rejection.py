@@ -203,38 +203,38 @@ def _export(model, eta: float) -> Trees:
     layout of the module docstring."""
     features, thresholds, leaves = [], [], []
     for estimator in model.estimators_[:, 0]:
-        tree = estimator.tree_
         feature = np.zeros(INTERNAL, dtype=np.intp)
         threshold = np.full(INTERNAL, np.inf)
         leaf = np.zeros(LEAVES)
-
-        def place(node: int, slot: int, depth: int) -> None:
-            if depth == DEPTH:  # a leaf at full depth
-                leaf[slot - INTERNAL] = tree.value[node].ravel()[0]
-                return
-            if tree.children_left[node] == -1:  # an early leaf: every path below ends here
-                value = tree.value[node].ravel()[0]
-                first = slot
-                for _ in range(DEPTH - depth):
-                    first = 2 * first + 1
-                leaf[first - INTERNAL : first - INTERNAL + 2 ** (DEPTH - depth)] = value
-                return
-            feature[slot] = tree.feature[node]
-            threshold[slot] = tree.threshold[node]
-            place(tree.children_left[node], 2 * slot + 1, depth + 1)
-            place(tree.children_right[node], 2 * slot + 2, depth + 1)
-
-        place(0, 0, 0)
+        _place(estimator.tree_, feature, threshold, leaf, 0, 0, 0)
         features.append(feature)
         thresholds.append(threshold)
         leaves.append(leaf)
     return Trees(np.array(features), np.array(thresholds), np.array(leaves), eta)
 
 
+def _place(tree, feature, threshold, leaf, node: int, slot: int, depth: int) -> None:
+    """Copy scikit-learn's ``node`` and its subtree into the complete layout at ``slot``."""
+    if depth == DEPTH:  # a leaf at full depth
+        leaf[slot - INTERNAL] = tree.value[node].ravel()[0]
+        return
+    if tree.children_left[node] == -1:  # an early leaf: every path below ends here
+        value = tree.value[node].ravel()[0]
+        first = slot
+        for _ in range(DEPTH - depth):
+            first = 2 * first + 1
+        leaf[first - INTERNAL : first - INTERNAL + 2 ** (DEPTH - depth)] = value
+        return
+    feature[slot] = tree.feature[node]
+    threshold[slot] = tree.threshold[node]
+    _place(tree, feature, threshold, leaf, tree.children_left[node], 2 * slot + 1, depth + 1)
+    _place(tree, feature, threshold, leaf, tree.children_right[node], 2 * slot + 2, depth + 1)
+
+
 def _short(value: float) -> float:
     """A float as kept in the parameters file: +inf as is, else 9 significant digits (the
     thresholds are float32 midpoints; 9 digits round-trip a float32)."""
-    return value if not np.isfinite(value) else float(f"{value:.9g}")
+    return float(value) if not np.isfinite(value) else float(f"{value:.9g}")
 
 
 def default_rejection() -> MimeRejection | None:

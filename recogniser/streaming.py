@@ -31,7 +31,7 @@ from .config import RecogniserConfig
 from .model import BehaviourModel
 from .observe import Observation, WindowObserver, stream_joints
 from .rejection import MimeRejection, default_rejection
-from .types import NO_GESTURE, Decision, Reason, StreamStats
+from .types import NO_GESTURE, Decision, StreamStats
 from .voting import HanningVote
 
 _DEFAULT = object()
@@ -60,7 +60,7 @@ class DecisionMaker:
         config: RecogniserConfig,
         joint_names: Sequence[str],
         max_rate: float = 120.0,
-        rejection: MimeRejection | None | object = _DEFAULT,
+        rejection: MimeRejection | object | None = _DEFAULT,
     ):
         self.model = model
         self.config = config

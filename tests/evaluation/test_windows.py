@@ -50,10 +50,16 @@ def test_windows_are_labelled_by_the_stroke_they_see_and_their_leader():
     case = Case("one land", None, (land,), (NonMimeSpan("rest", 0.0, 9.0),))  # type: ignore[arg-type]
 
     def label(now: float, scale: float, leader: str) -> int:
-        candidate = Candidate(scale, Hypothesis.AS_IS, "hand_right", classes.index(leader),
-                              np.zeros(5), np.zeros(3), 1.0)
-        return int(label_candidates(case, Hop(now, Reason.CLASSIFIED, (candidate,)),
-                                    classes)[0])
+        candidate = Candidate(
+            scale,
+            Hypothesis.AS_IS,
+            "hand_right",
+            classes.index(leader),
+            np.zeros(5),
+            np.zeros(3),
+            1.0,
+        )
+        return int(label_candidates(case, Hop(now, Reason.CLASSIFIED, (candidate,)), classes)[0])
 
     assert label(11.0, 1.0, "land") == 1  # sees the whole stroke
     assert label(11.0, 1.0, "hover") == 0  # a mime, led by the wrong behaviour

@@ -35,8 +35,9 @@ def test_a_hanging_arm_is_at_elevation_minus_one_and_a_level_reach_at_zero():
 def test_the_body_frame_undoes_the_persons_turn(turn):
     straight = body_frame(_person(), JOINTS, HANDS, 0.8)
     turned = body_frame(_person(turn), JOINTS, HANDS, 0.8)
-    np.testing.assert_allclose(turned.hands["hand_left"].path, straight.hands["hand_left"].path,
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        turned.hands["hand_left"].path, straight.hands["hand_left"].path, atol=1e-6
+    )
     assert turned.yaw - straight.yaw == pytest.approx(turn, abs=1e-6)
 
 

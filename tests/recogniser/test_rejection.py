@@ -19,7 +19,11 @@ def test_the_stored_trees_are_the_fitted_ensemble():
     X, y = _data()
     rejection = MimeRejection.fit(X, ["hover"] * len(y), y, n_trees=40)
     reference = GradientBoostingClassifier(
-        n_estimators=40, learning_rate=0.1, max_depth=3, subsample=0.5, init="zero",
+        n_estimators=40,
+        learning_rate=0.1,
+        max_depth=3,
+        subsample=0.5,
+        init="zero",
         random_state=0,
     ).fit(X, y)
     expected = reference.predict_proba(X)[:, 1]

@@ -13,15 +13,13 @@ import numpy as np
 import pytest
 
 from contract.payload import encode_frame
+from evaluation.service_path import AIRBORNE, stand_in
 from recogniser.joints import JOINTS
 from service.hub import StreamHub
 from service.library import train
-from service.safety import SafetySettings, SafetyGate
-from service.types import Action, DroneState
+from service.safety import SafetyGate, SafetySettings
+from service.types import Action
 from tracker.scripted_mime import scripted_session
-
-AIRBORNE = DroneState(connected=True, armed=True, in_air=True, position_ned=(8.0, 0.0, -3.0))
-GROUNDED = DroneState(connected=True, position_ned=(8.0, 0.0, 0.0))
 
 
 @pytest.fixture(scope="module")
@@ -29,11 +27,7 @@ def trained():
     return train()
 
 
-def _ready_for(behaviour: str) -> DroneState:
-    return GROUNDED if behaviour == "take_off" else AIRBORNE
-
-
-def _fly(trained, track, *, drone=_ready_for, tick=False):
+def _fly(trained, track, *, drone=stand_in, tick=False):
     """Feed ``track`` through a hub and a gate (gesture control on, alice in control);
     the intents (time, action) and the gate."""
     hub = StreamHub(*trained)
@@ -88,5 +82,5 @@ def test_lowering_the_arm_with_a_neck_never_sent_does_not_trigger_the_failsafe(t
     positions = np.array(track.positions)
     positions[:, track.joint_names.index("neck")] = np.nan
     unsent = type(track)(track.times, positions, track.joint_names)
-    intents, failsafes, gate = _fly(trained, unsent, tick=True)
+    intents, failsafes, _ = _fly(trained, unsent, tick=True)
     assert (Action.CIRCLE in [a for _, a in intents]) and failsafes == []

@@ -23,7 +23,9 @@ def decision(
     others = {*BEHAVIOURS, NO_GESTURE} - {behaviour}
     share = (1.0 - confidence) / len(others)
     probabilities = {behaviour: confidence, **dict.fromkeys(others, share)}
-    return Decision(time, behaviour, behaviour, probabilities, time - 1.5, time, False, None, reason)
+    return Decision(
+        time, behaviour, behaviour, probabilities, time - 1.5, time, False, None, reason
+    )
 
 
 def feed(g: SafetyGate, behaviour: str, t: float, drone=None, user="alice", user_ned=None, **kw):
