@@ -2,30 +2,58 @@
 
 Environment variables are ``PANTOMIME_<FIELD>`` (e.g. ``PANTOMIME_TOKEN``,
 ``PANTOMIME_DRONE_URL``); list fields take JSON (``PANTOMIME_ZENOH_LISTEN='["tcp/..."]'``).
+Precedence, lowest first: the defaults, the TOML file, the environment, explicit overrides
+(command-line flags). Each layer is one pydantic-settings source, so a value given in the
+environment always wins over the file, even when it equals the default.
+
+Values are strict: a boolean is ``true`` or ``false`` (any case; in TOML a real boolean),
+never ``"yes"``, ``"on"`` or ``1``, and no number may be NaN or infinite. Unknown keys in
+the file are errors, not ignored (a misspelt safety setting must not fall back silently).
+
 The REST server binds to localhost unless told otherwise. Without a token, endpoints that
 change anything refuse every request.
 """
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
+from typing import Annotated, Any, Literal
 
-from pydantic import Field
-from pydantic_settings import BaseSettings, SettingsConfigDict
+from pydantic import BeforeValidator, Field, field_validator
+from pydantic_settings import (
+    BaseSettings,
+    PydanticBaseSettingsSource,
+    SettingsConfigDict,
+    TomlConfigSettingsSource,
+)
+
+
+def _strict_bool(value: Any) -> Any:
+    """``true`` / ``false`` only: a real boolean, or that word (any case) from the environment."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, str) and value.strip().lower() in ("true", "false"):
+        return value.strip().lower() == "true"
+    raise ValueError(f"must be true or false, got {value!r}")
+
+
+StrictBool = Annotated[bool, BeforeValidator(_strict_bool)]
+"""A boolean that accepts nothing but true and false (``"yes"``, ``"on"``, ``1`` refused)."""
 
 
 class ServiceSettings(BaseSettings):
     """Everything ``pantomime serve`` needs; see ``docs/service.md`` for each field."""
 
-    model_config = SettingsConfigDict(env_prefix="PANTOMIME_", extra="forbid")
+    model_config = SettingsConfigDict(
+        env_prefix="PANTOMIME_", extra="forbid", allow_inf_nan=False, validate_default=True
+    )
 
     # REST
     host: str = "127.0.0.1"
     port: int = Field(8000, ge=0, le=65535)
     token: str | None = Field(None, min_length=8, description="bearer token for control")
     # Zenoh
-    zenoh_mode: str = Field("peer", pattern="^(peer|client|router)$")
+    zenoh_mode: Literal["peer", "client", "router"] = "peer"
     zenoh_listen: list[str] = Field(default_factory=list)
     zenoh_connect: list[str] = Field(default_factory=list)
     # Recogniser
@@ -36,7 +64,7 @@ class ServiceSettings(BaseSettings):
     takeoff_height_m: float = Field(3.0, gt=0)
     orbit_radius_m: float = Field(2.0, gt=0)
     # Safety gates (docs/safety.md)
-    gesture_control: bool = False
+    gesture_control: StrictBool = False
     min_confidence: float = Field(0.8, ge=0, le=1)
     dwell_s: float = Field(0.2, ge=0)
     stall_s: float = Field(1.0, gt=0)
@@ -48,15 +76,45 @@ class ServiceSettings(BaseSettings):
     # the vehicle reports (service.frames)
     field_origin: tuple[float, float, float] | None = None
 
+    @field_validator("drone_url", mode="before")
+    @classmethod
+    def _empty_url_is_no_vehicle(cls, value: Any) -> Any:
+        return None if value == "" else value
 
-def load_settings(path: str | Path | None = None, **overrides) -> ServiceSettings:
-    """Settings from an optional TOML file, then the environment, then keyword overrides."""
-    values: dict = {}
-    if path is not None:
-        with open(path, "rb") as handle:
-            values = tomllib.load(handle)
-    # Explicit values (file, overrides) take precedence over the environment in pydantic-settings;
-    # we want file < environment < overrides, so read the environment for the file's keys first.
-    defaults = ServiceSettings.model_construct().model_dump()  # no environment read
-    from_env = {k: v for k, v in ServiceSettings().model_dump().items() if v != defaults[k]}
-    return ServiceSettings(**{**values, **from_env, **overrides})
+    @classmethod
+    def settings_customise_sources(
+        cls,
+        settings_cls: type[BaseSettings],
+        init_settings: PydanticBaseSettingsSource,
+        env_settings: PydanticBaseSettingsSource,
+        dotenv_settings: PydanticBaseSettingsSource,
+        file_secret_settings: PydanticBaseSettingsSource,
+    ) -> tuple[PydanticBaseSettingsSource, ...]:
+        # Highest priority first: explicit values, the environment, the TOML file (if any).
+        sources: list[PydanticBaseSettingsSource] = [init_settings, env_settings]
+        if settings_cls.model_config.get("toml_file") is not None:
+            sources.append(TomlConfigSettingsSource(settings_cls))
+        return tuple(sources)
+
+
+def load_settings(path: str | Path | None = None, **overrides: Any) -> ServiceSettings:
+    """Settings from an optional TOML file, then the environment, then keyword overrides.
+
+    Raises
+    ------
+    OSError
+        If ``path`` cannot be read.
+    pydantic.ValidationError
+        For a bad or unknown value, naming the field.
+    """
+    if path is None:
+        return ServiceSettings(**overrides)
+    path = Path(path)
+    with open(path, "rb"):  # a missing or unreadable file is an error, never an empty one
+        pass
+
+    class FromFile(ServiceSettings):
+        model_config = SettingsConfigDict(toml_file=path)
+
+    FromFile.__name__ = FromFile.__qualname__ = "ServiceSettings"
+    return FromFile(**overrides)
