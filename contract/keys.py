@@ -17,7 +17,9 @@ from __future__ import annotations
 import re
 
 PREFIX = "pantomime"
-_USER = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
+USER_PATTERN = r"^[A-Za-z0-9_-]{1,64}$"
+"""A user id as a pattern for schemas (pydantic's regex engine: ``$`` is the very end)."""
+_USER = re.compile(r"[A-Za-z0-9_-]{1,64}")  # always fullmatch: Python's "$" allows a final "\n"
 
 ALL_JOINTS = f"{PREFIX}/*/joints"
 ALL_BEHAVIOURS = f"{PREFIX}/*/behaviour"
@@ -26,9 +28,10 @@ STOP = f"{PREFIX}/control/stop"
 
 def check_user(user: str) -> str:
     """Return ``user`` if it is a valid user id, else raise ValueError."""
-    if not _USER.match(user) or user == "control":
+    if not isinstance(user, str) or not _USER.fullmatch(user) or user == "control":
         raise ValueError(
-            f"user id {user!r} must be 1-64 letters, digits, '_' or '-' (and not 'control')"
+            f"user id {str(user)[:80]!r} must be 1-64 letters, digits, '_' or '-' "
+            "(and not 'control')"
         )
     return user
 

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from contract.payload import PayloadError, decode_frame, encode_frame
+from contract.payload import MAX_FRAME_BYTES, PayloadError, decode_frame, encode_frame
 from recogniser.joints import JOINTS
 
 
@@ -63,3 +63,57 @@ def test_bad_payloads_raise_one_error_type_that_says_why(payload, says: str) -> 
     with pytest.raises(PayloadError, match=None) as error:
         decode_frame(payload)
     assert says in str(error.value)
+
+
+HUGE = "9" * 400  # a 400-digit integer: valid JSON, too big for a float or an int64
+
+
+@pytest.mark.parametrize(
+    ("payload", "says"),
+    [
+        ('{"v": 1, "t": @, "joints": {}}'.replace("@", HUGE), "'t'"),
+        ('{"v": 1, "t": 0, "seq": @, "joints": {}}'.replace("@", HUGE), "'seq'"),
+        ('{"v": 1, "t": 0, "joints": {"head": [@, 0, 0]}}'.replace("@", HUGE), "joint 'head'"),
+        ('{"v": 1, "t": 0, "joints": {}, "user_ned": [@, 0, 0]}'.replace("@", HUGE), "'user_ned'"),
+        (
+            '{"v": 1, "t": 0, "joints": {}, "x": @}'.replace("@", "[" * 5000 + "]" * 5000),
+            "not JSON",
+        ),
+        ("[" * 8000 + "]" * 8000, "not JSON"),
+        ("[" * 100_000 + "]" * 100_000, "byte limit"),
+        ('{"v": true, "t": 0, "joints": {}}', "version"),
+        ('{"v": 1.0, "t": 0, "joints": {}}', "version"),
+        ('{"v": 1, "t": 1e13, "joints": {}}', "'t'"),
+        ('{"v": 1, "t": 0, "seq": -1, "joints": {}}', "'seq'"),
+        ('{"v": 1, "t": 0, "joints": {"head": [1e6, 0, 0]}}', "joint 'head'"),
+        ('{"v": 1, "t": 0, "joints": {}, "user_ned": [1e9, 0, 0]}', "'user_ned'"),
+        ('{"v": 1, "t": 0, "joints": {}, "colour": "red"}', "unknown field 'colour'"),
+    ],
+)
+def test_hostile_numbers_and_nesting_are_payload_errors_not_crashes(payload, says) -> None:
+    """Big integers (OverflowError), deep nesting (RecursionError), booleans posing as
+    numbers: every one is a PayloadError that says where, never another exception."""
+    with pytest.raises(PayloadError) as error:
+        decode_frame(payload)
+    assert says in str(error.value)
+
+
+def test_an_oversized_payload_is_refused_before_parsing_with_a_short_message() -> None:
+    big = b'{"v": 1, "t": 0, "joints": {}, "pad": "' + b"x" * (MAX_FRAME_BYTES + 1) + b'"}'
+    with pytest.raises(PayloadError, match=f"over the {MAX_FRAME_BYTES}-byte limit") as error:
+        decode_frame(big)
+    assert len(str(error.value)) < 200
+
+
+def test_error_messages_never_carry_the_payload_along() -> None:
+    junk = "A" * 5000
+    for payload in (
+        '{"v": 1, "t": 0, "joints": {"head": "@"}}'.replace("@", junk),
+        '{"v": 1, "t": 0, "joints": {"@": [0, 0, 0]}}'.replace("@", junk),
+        '{"v": "@", "t": 0, "joints": {}}'.replace("@", junk),
+        '{"v": 1, "t": 0, "joints": {}, "user_ned": ["@"]}'.replace("@", junk),
+        junk,
+    ):
+        with pytest.raises(PayloadError) as error:
+            decode_frame(payload)
+        assert len(str(error.value)) < 300, str(error.value)[:400]
