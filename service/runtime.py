@@ -160,6 +160,7 @@ class Service:
     async def _watch_streams(self) -> None:
         while True:
             await asyncio.sleep(TICK_S)
+            self.hub.evict_idle()  # users silent for the hub's timeout count as never seen
             stalled = {user: self.hub.seconds_since_frame(user) for user in self.hub.users()}
             state = self.drone.state if self.drone is not None else None
             intent = self.gate.on_tick(time.monotonic(), stalled, state)

@@ -1,5 +1,10 @@
 """Zenoh in and out: joint frames to the hub, decisions published, current behaviour queried.
 
+Nothing a peer sends can raise out of a callback (Zenoh's threads): a payload over
+:data:`~contract.payload.MAX_FRAME_BYTES` is counted and dropped by its size alone, before it
+is copied out of Zenoh or parsed; a bad key or payload is counted by the hub; anything else
+that goes wrong in a callback is logged and counted in :attr:`ZenohBridge.callback_errors`.
+
 Following zenoh-python's examples: the session and its declarations live in a ``with``
 block (a process exiting with a callback subscriber still declared hangs), and the config
 is set by path. Tests and single-machine runs use explicit loopback endpoints with
@@ -9,16 +14,19 @@ multicast scouting off.
 from __future__ import annotations
 
 import json
+import logging
 from collections.abc import Callable
 from contextlib import ExitStack
 
 import zenoh
 
 from contract import keys
-from contract.payload import decision_to_dict
+from contract.payload import MAX_FRAME_BYTES, decision_to_dict
 from recogniser.types import Decision
 
 from .hub import StreamHub
+
+log = logging.getLogger(__name__)
 
 DecisionCallback = Callable[[str, Decision, tuple[float, float, float] | None], None]
 """Called on Zenoh's thread with the user, their decision and their tracked position."""
@@ -44,6 +52,7 @@ class ZenohBridge:
         self.on_stop = on_stop
         self._stack = ExitStack()
         self.session: zenoh.Session | None = None
+        self.callback_errors = 0
 
     def __enter__(self) -> ZenohBridge:
         self.session = self._stack.enter_context(zenoh.open(self.config))
@@ -59,9 +68,21 @@ class ZenohBridge:
         self.session = None
 
     def _on_joints(self, sample: zenoh.Sample) -> None:
-        user = keys.user_of(str(sample.key_expr))
+        try:
+            self._joints(sample)
+        except Exception:  # a bug here must not kill Zenoh's callback thread
+            self.callback_errors += 1
+            log.exception("zenoh: joint frame on %s", str(sample.key_expr)[:100])
+
+    def _joints(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        user = keys.user_of(key)
         if user is None:
-            self.hub.reject_key(str(sample.key_expr))
+            self.hub.reject_key(key)
+            return
+        size = len(sample.payload)
+        if size > MAX_FRAME_BYTES:  # by its size alone: never copied out, never parsed
+            self.hub.reject_oversized(key, size)
             return
         decision = self.hub.ingest(user, sample.payload.to_bytes())
         if decision is None or self.session is None:
@@ -74,10 +95,22 @@ class ZenohBridge:
             self.on_decision(user, decision, user_ned)
 
     def _on_stop(self, sample: zenoh.Sample) -> None:
-        if self.on_stop is not None:
-            self.on_stop(f"zenoh {sample.key_expr}")
+        # The payload is never read: any put on the key is a stop.
+        try:
+            if self.on_stop is not None:
+                self.on_stop(f"zenoh {sample.key_expr}")
+        except Exception:
+            self.callback_errors += 1
+            log.exception("zenoh: stop")
 
     def _on_query(self, query: zenoh.Query) -> None:
+        try:
+            self._answer(query)
+        except Exception:
+            self.callback_errors += 1
+            log.exception("zenoh: query on %s", str(query.key_expr)[:100])
+
+    def _answer(self, query: zenoh.Query) -> None:
         wanted = keys.user_of(str(query.key_expr))
         users = self.hub.users() if wanted is None else [wanted]
         for user in users:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import threading
 
 import numpy as np
 import pytest
@@ -79,3 +80,142 @@ def test_a_decision_message_carries_the_tracked_position(model) -> None:
     assert message["user_ned"] == [3.0, 4.0, 0.0]
     assert json.loads(json.dumps(message)) == message  # plain JSON on Zenoh and REST
     assert decision_to_dict("alice", decision)["user_ned"] is None
+
+
+class Clock:
+    """The hub's wall clock, moved by the test."""
+
+    def __init__(self) -> None:
+        self.now = 1000.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def stream(hub, user: str, clock: Clock, start: float, seconds: float, fps: float = 30.0):
+    """Frames at ``fps`` on the tracker's clock from ``start``, the wall clock keeping pace."""
+    track, _ = scripted_session(("hover",), random_state=0)
+    decisions = []
+    for i in range(int(seconds * fps)):
+        clock.now += 1 / fps
+        frame = track.positions[i % track.n_frames]
+        decisions.append(hub.ingest(user, encode_frame(start + i / fps, frame)))
+    return decisions
+
+
+def counters_add_up(hub) -> bool:
+    m = hub.metrics
+    return m.frames_in == m.frames_accepted + m.frames_dropped + m.frames_rejected
+
+
+def test_a_far_future_frame_neither_locks_the_pilot_out_nor_blinds_the_stall_failsafe(model):
+    clock = Clock()
+    hub = StreamHub(*model, clock=clock)
+    stream(hub, "alice", clock, 0.0, 2.0)
+    assert hub.ingest("alice", still(1e11)) is None  # one frame stamped 3,000 years ahead
+    decisions = stream(hub, "alice", clock, 2.0, 4.0)
+    assert hub.metrics.rejected_by_reason == {"ahead": 1}  # only that one
+    assert hub.metrics.frames_accepted == 180 and any(decisions)
+    assert hub.current("alice").time > 5.0  # the pilot's stream went on
+    assert counters_add_up(hub)
+
+
+def test_only_accepted_frames_count_as_signs_of_life(model):
+    clock = Clock()
+    hub = StreamHub(*model, clock=clock)
+    stream(hub, "alice", clock, 0.0, 1.0)
+    assert hub.seconds_since_frame("alice") == pytest.approx(0.0)
+    for _ in range(90):  # 3 s of frames it cannot use: late, duplicated, far ahead
+        clock.now += 1 / 30
+        hub.ingest("alice", still(0.5))
+        hub.ingest("alice", still(1e12))
+    assert hub.seconds_since_frame("alice") == pytest.approx(3.0)  # stalled, as it is
+    assert hub.metrics.rejected_by_reason == {"late": 90, "ahead": 90}
+    assert counters_add_up(hub)
+
+
+def test_a_replay_faster_than_real_time_and_its_gaps_are_accepted(model):
+    """``pantomime publish --speed 0``: tracker time races ahead of the wall, one frame at a
+    time; a 1 s gap between recordings; a tracker paused for a minute (wall and tracker)."""
+    clock = Clock()
+    hub = StreamHub(*model, clock=clock)
+    for i in range(300):  # 10 s of tracker time, no wall time at all
+        hub.ingest("alice", still(i / 30))
+    hub.ingest("alice", still(300 / 30 + 1.0))
+    clock.now += 60.0
+    hub.ingest("alice", still(300 / 30 + 61.0))
+    assert hub.metrics.frames_accepted == 302 and hub.metrics.frames_rejected == 0
+
+
+def test_silent_users_are_forgotten_so_junk_names_cannot_keep_pilots_out(model):
+    clock = Clock()
+    hub = StreamHub(*model, max_users=4, user_timeout_s=10.0, clock=clock)
+    for junk in ("junk0", "junk1", "junk2", "junk3"):  # published once, never again
+        hub.ingest(junk, still(0.0))
+    hub.ingest("alice", still(0.0))
+    assert hub.users() == ["junk0", "junk1", "junk2", "junk3"]
+    assert hub.metrics.dropped_by_kind == {"capacity": 1}
+    clock.now += 5.0
+    hub.ingest("junk0", still(5.0))  # junk0 is still alive
+    clock.now += 6.0  # the other three have been silent for 11 s
+    hub.ingest("alice", still(0.0))
+    hub.ingest("bob", still(0.0))
+    assert hub.users() == ["alice", "bob", "junk0"]
+    assert hub.metrics.users_evicted == 3
+    clock.now += 20.0
+    assert hub.evict_idle() == ["alice", "bob", "junk0"] and hub.users() == []
+    assert hub.seconds_since_frame("alice") == float("inf")  # forgotten counts as stalled
+    assert counters_add_up(hub)
+
+
+def test_a_tracker_that_restarts_its_clock_is_taken_back_after_the_timeout(model):
+    clock = Clock()
+    hub = StreamHub(*model, user_timeout_s=10.0, clock=clock)
+    stream(hub, "alice", clock, 500.0, 1.0)
+    stream(hub, "alice", clock, 0.0, 10.5)  # restarted at 0: late until the stream times out
+    assert hub.metrics.rejected_by_reason["late"] == 300
+    assert hub.current("alice") is None or hub.current("alice").time < 11.0
+    assert hub.metrics.users_evicted == 1 and hub.metrics.frames_accepted == 30 + 15
+    assert counters_add_up(hub)
+
+
+def test_parsing_happens_outside_the_hub_lock(model, monkeypatch):
+    """A frame being decoded (a slow decode stands in for a big payload) never blocks
+    readers: the REST endpoints and the queryable read the hub on other threads."""
+    import service.hub as hub_module
+
+    hub = StreamHub(*model)
+    hub.ingest("alice", still(0.0))
+    entered, release = threading.Event(), threading.Event()
+    real = hub_module.decode_frame
+
+    def slow_decode(payload):
+        entered.set()
+        release.wait(10)
+        return real(payload)
+
+    monkeypatch.setattr(hub_module, "decode_frame", slow_decode)
+    writer = threading.Thread(target=hub.ingest, args=("alice", still(1.0)))
+    writer.start()
+    assert entered.wait(5)
+    read: list = []
+    reader = threading.Thread(target=lambda: read.append((hub.users(), hub.current("alice"))))
+    reader.start()
+    reader.join(5)
+    blocked = reader.is_alive()
+    release.set()
+    writer.join(5)
+    assert not blocked and read and read[0][0] == ["alice"]
+
+
+def test_a_decoder_exception_of_any_kind_is_counted_not_raised(model, monkeypatch):
+    import service.hub as hub_module
+
+    def broken(payload):
+        raise RecursionError("maximum recursion depth exceeded")
+
+    hub = StreamHub(*model)
+    monkeypatch.setattr(hub_module, "decode_frame", broken)
+    assert hub.ingest("alice", b"{}") is None
+    assert hub.metrics.dropped_by_kind == {"payload": 1}
+    assert "RecursionError" in hub.metrics.last_error and counters_add_up(hub)

@@ -67,3 +67,36 @@ def test_published_joints_become_published_and_queryable_behaviours(model):
     answers = [json.loads(r.ok.payload.to_bytes()) for r in replies if r.ok is not None]
     assert [a["user"] for a in answers] == ["alice"]
     assert poll_until(lambda: len(stops) == 1, 5.0)
+
+
+def test_oversized_and_hostile_payloads_are_counted_and_the_stream_goes_on(model):
+    """Over real Zenoh: a 5 MB payload is dropped by its size (never parsed: counted
+    "oversize", not "payload"), 400-digit numbers and deep nesting are malformed frames,
+    none of them reaches last_error whole, and the good frames around them all count."""
+    endpoint = loopback_endpoint()
+    hub = StreamHub(*model)
+    block = zenoh.CongestionControl.BLOCK
+    with ZenohBridge(hub, make_config(listen=[endpoint])) as bridge:
+        with zenoh.open(make_config(connect=[endpoint])) as tracker:
+            publisher = tracker.declare_publisher(keys.joints("alice"), congestion_control=block)
+            assert wait_for_subscriber(publisher, 10.0)
+            track, _ = scripted_session(("hover",), random_state=0)
+            hostile = [
+                b"x" * 5_000_000,
+                b'{"v": 1, "t": ' + b"9" * 400 + b', "joints": {}}',
+                b'{"v": 1, "t": 0, "joints": {}, "x": ' + b"[" * 5000 + b"]" * 5000 + b"}",
+            ]
+            for seq, (t, frame) in enumerate(zip(track.times, track.positions, strict=True)):
+                publisher.put(encode_frame(t, frame, seq))
+                if seq % 50 == 10:
+                    publisher.put(hostile[(seq // 50) % 3])
+            expected = track.n_frames + len(range(10, track.n_frames, 50))
+            assert poll_until(lambda: hub.metrics.frames_in == expected, 20.0), hub.metrics
+            publisher.undeclare()
+        assert bridge.callback_errors == 0
+    m = hub.metrics
+    assert m.frames_accepted == track.n_frames and m.frames_rejected == 0
+    assert m.dropped_by_kind["oversize"] >= 1 and m.dropped_by_kind["payload"] >= 2
+    assert sum(m.dropped_by_kind.values()) == m.frames_dropped == expected - track.n_frames
+    assert len(m.last_error) < 300 and "xxxxxxxxxx" not in m.last_error
+    assert hub.current("alice") is not None
