@@ -4,6 +4,16 @@ Read-only endpoints are open; endpoints that change anything (take control, enab
 control, stop, land now) need ``Authorization: Bearer <token>`` with the configured token,
 and refuse every request when no token is configured. The app is built by
 :func:`create_app` around a running :class:`service.runtime.Service`, never at import.
+
+Every handler is ``async``: it runs on the service's event loop, the one thread that may
+touch the safety gate, the drone adapter's queue and the live event queues
+(:mod:`service.runtime`). (Plain ``def`` handlers ran in a worker thread: with ``/events``
+open and asyncio debug on, ``POST /control/stop`` raised there and answered 500.)
+
+Errors have two shapes: ``{"detail": "<why>"}`` for 401, 404, 503, and for every 422
+``{"detail": [{"loc": [...], "msg": "...", "type": "..."}]}`` (one entry per problem; the
+request's own values are never echoed back). Request bodies over :data:`MAX_BODY_BYTES` are
+refused with 413 ``Content Too Large`` (FastAPI's ``max_body_size``) while they are read.
 """
 
 from __future__ import annotations
@@ -15,34 +25,64 @@ from dataclasses import asdict
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, FastAPI, Header, HTTPException, Path, Query, Request
-from fastapi.responses import StreamingResponse
-from pydantic import BaseModel
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse, StreamingResponse
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictBool
 
-from contract.keys import check_user
+from contract.keys import USER_PATTERN, check_user
 from contract.payload import decision_to_dict
 
 from .runtime import Service
 from .types import Action, Intent
 
-UserId = Annotated[str, Path(pattern=r"^[A-Za-z0-9_-]{1,64}$", description="tracked user id")]
+MAX_BODY_BYTES = 16 * 1024
+"""Largest request body accepted (the biggest real one is ~80 bytes)."""
+
+UserId = Annotated[str, Path(pattern=USER_PATTERN, description="tracked user id")]
 
 
 class TakeControl(BaseModel):
-    user: str
+    model_config = ConfigDict(extra="forbid")
+
+    user: Annotated[str, Field(pattern=USER_PATTERN), AfterValidator(check_user)]
 
 
 class GestureControl(BaseModel):
-    enabled: bool
+    model_config = ConfigDict(extra="forbid")
+
+    enabled: StrictBool  # true or false: "yes", "on", 1 are refused
 
 
-def _service(request: Request) -> Service:
+class ValidationProblem(BaseModel):
+    """One thing wrong with a request (every 422 is ``{"detail": [ValidationProblem...]}``)."""
+
+    loc: list[str | int]
+    msg: str
+    type: str
+
+
+class ValidationErrorBody(BaseModel):
+    detail: list[ValidationProblem]
+
+
+def _validation_error(request: Request, error: Exception) -> JSONResponse:
+    """Every 422 in one shape, without the request's values (no ``input``, no ``ctx``)."""
+    assert isinstance(error, RequestValidationError)
+    problems = [
+        {"loc": list(e.get("loc", ())), "msg": str(e.get("msg", "")), "type": e.get("type", "")}
+        for e in error.errors()
+    ]
+    return JSONResponse({"detail": problems}, status_code=422)
+
+
+async def _service(request: Request) -> Service:
     return request.app.state.service
 
 
 ServiceDep = Annotated[Service, Depends(_service)]
 
 
-def require_token(
+async def require_token(
     service: ServiceDep, authorization: Annotated[str | None, Header()] = None
 ) -> str:
     expected = service.settings.token
@@ -61,7 +101,7 @@ control = APIRouter(prefix="/control", tags=["control"])
 
 
 @read.get("/health")
-def health(service: ServiceDep) -> dict:
+async def health(service: ServiceDep) -> dict:
     drone = service.drone
     return {
         "status": "ok",
@@ -71,17 +111,17 @@ def health(service: ServiceDep) -> dict:
 
 
 @read.get("/metrics")
-def metrics(service: ServiceDep) -> dict:
+async def metrics(service: ServiceDep) -> dict:
     return service.metrics()
 
 
 @read.get("/users")
-def users(service: ServiceDep) -> list[str]:
+async def users(service: ServiceDep) -> list[str]:
     return service.hub.users()
 
 
 @read.get("/behaviour")
-def behaviour_overall(service: ServiceDep) -> dict:
+async def behaviour_overall(service: ServiceDep) -> dict:
     """The controlling user's current behaviour, and every user's."""
     everyone = {}
     for user in service.hub.users():
@@ -93,7 +133,7 @@ def behaviour_overall(service: ServiceDep) -> dict:
 
 
 @read.get("/behaviour/{user}")
-def behaviour_of(user: UserId, service: ServiceDep) -> dict:
+async def behaviour_of(user: UserId, service: ServiceDep) -> dict:
     decision = service.hub.current(user)
     if decision is None:
         raise HTTPException(404, f"no decision yet for user {user!r}")
@@ -101,7 +141,7 @@ def behaviour_of(user: UserId, service: ServiceDep) -> dict:
 
 
 @read.get("/history/{user}")
-def history(
+async def history(
     user: UserId, service: ServiceDep, limit: Annotated[int, Query(ge=1, le=200)] = 50
 ) -> list[dict]:
     if user not in service.hub.users():
@@ -110,14 +150,14 @@ def history(
 
 
 @read.get("/drone")
-def drone(service: ServiceDep) -> dict:
+async def drone(service: ServiceDep) -> dict:
     if service.drone is None:
         raise HTTPException(404, "no vehicle is configured (drone_url is empty)")
     return asdict(service.drone.state)
 
 
 @read.get("/commands")
-def commands(service: ServiceDep) -> dict:
+async def commands(service: ServiceDep) -> dict:
     """Intents the service decided on, and what the drone made of each."""
     sent = [asdict(c) for c in service.drone.commands] if service.drone is not None else []
     return {"intents": list(service.intents), "commands": sent}
@@ -144,40 +184,40 @@ async def events(request: Request, service: ServiceDep) -> StreamingResponse:
 
 
 @control.get("")
-def control_state(service: ServiceDep) -> dict:
+async def control_state(service: ServiceDep) -> dict:
+    return _control(service)
+
+
+def _control(service: Service) -> dict:
     return {"gesture_control": service.gate.enabled, "controller": service.gate.controller}
 
 
 @control.post("/take")
-def take_control(body: TakeControl, service: ServiceDep, _: Operator) -> dict:
-    try:
-        check_user(body.user)
-    except ValueError as error:
-        raise HTTPException(422, str(error)) from None
+async def take_control(body: TakeControl, service: ServiceDep, _: Operator) -> dict:
     service.gate.take_control(body.user)
-    return control_state(service)
+    return _control(service)
 
 
 @control.post("/release")
-def release_control(service: ServiceDep, _: Operator) -> dict:
+async def release_control(service: ServiceDep, _: Operator) -> dict:
     service.gate.release()
-    return control_state(service)
+    return _control(service)
 
 
 @control.post("/gestures")
-def gesture_control(body: GestureControl, service: ServiceDep, _: Operator) -> dict:
+async def gesture_control(body: GestureControl, service: ServiceDep, _: Operator) -> dict:
     service.gate.enable(body.enabled)
-    return control_state(service)
+    return _control(service)
 
 
 @control.post("/stop")
-def stop(service: ServiceDep, source: Operator) -> dict:
+async def stop(service: ServiceDep, source: Operator) -> dict:
     """Stop: gesture control off and the drone holds where it is."""
     return asdict(service.stop(source))
 
 
 @control.post("/land")
-def land_now(service: ServiceDep, source: Operator) -> dict:
+async def land_now(service: ServiceDep, source: Operator) -> dict:
     service.gate.enable(False)
     intent = Intent(Action.LAND, source=source, reason="land now (REST)")
     service.request(intent)
@@ -189,7 +229,10 @@ def create_app(service: Service) -> FastAPI:
         title="pantomime",
         description="Fly a drone by miming its behaviour: current behaviours, drone, control.",
         version="1",
+        max_body_size=MAX_BODY_BYTES,
+        responses={422: {"model": ValidationErrorBody, "description": "Validation Error"}},
     )
+    app.add_exception_handler(RequestValidationError, _validation_error)
     app.state.service = service
     app.include_router(read)
     app.include_router(control)
