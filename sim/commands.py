@@ -4,6 +4,12 @@ and mission requests, each answered as PX4 answers them.
 Everything that comes in is untrusted: a handler that cannot use a message's fields raises
 and the link drops the message (counted); a command it cannot carry out is answered
 ``DENIED`` with a STATUSTEXT saying why, and an unknown one ``UNSUPPORTED``.
+
+Every field is checked against a range before it reaches the autopilot (:class:`Limits`):
+latitudes and longitudes on the globe and within :attr:`Limits.range_m` of the origin (the
+simulator's earth is flat around its origin), altitudes, speeds, yaws, setpoints, the
+arm/disarm flag and each parameter's own range. A DO_ORBIT at latitude 300 was accepted and
+then killed the simulator's loop: its orbit status did not fit MAVLink's int32 latitude.
 """
 
 from __future__ import annotations
@@ -24,20 +30,30 @@ if TYPE_CHECKING:
 INT32_MAX = 2**31 - 1
 FORCE_MAGIC = 21196  # MAV_CMD_COMPONENT_ARM_DISARM param2: force / kill
 
-# Parameters a ground station may read and set: PX4 name -> AutopilotConfig field.
-PARAMETERS: dict[str, str] = {
-    "MIS_TAKEOFF_ALT": "takeoff_altitude",
-    "MPC_TKO_SPEED": "takeoff_speed",
-    "MPC_LAND_SPEED": "land_speed",
-    "MPC_XY_CRUISE": "cruise_speed",
-    "RTL_RETURN_ALT": "rtl_altitude",
-    "COM_DISARM_LAND": "disarm_after_land_s",
-    "COM_DISARM_PRFLT": "disarm_preflight_s",
-    "COM_OF_LOSS_T": "offboard_loss_timeout_s",
-    "COM_DL_LOSS_T": "gcs_loss_timeout_s",
-    "BAT_LOW_THR": "battery_low",
-    "BAT_CRIT_THR": "battery_critical",
+# Parameters a ground station may read and set: PX4 name -> (AutopilotConfig field, range).
+PARAMETERS: dict[str, tuple[str, tuple[float, float]]] = {
+    "MIS_TAKEOFF_ALT": ("takeoff_altitude", (0.0, 500.0)),
+    "MPC_TKO_SPEED": ("takeoff_speed", (0.1, 10.0)),
+    "MPC_LAND_SPEED": ("land_speed", (0.1, 10.0)),
+    "MPC_XY_CRUISE": ("cruise_speed", (0.1, 30.0)),
+    "RTL_RETURN_ALT": ("rtl_altitude", (0.0, 1000.0)),
+    "COM_DISARM_LAND": ("disarm_after_land_s", (-1.0, 60.0)),
+    "COM_DISARM_PRFLT": ("disarm_preflight_s", (-1.0, 600.0)),
+    "COM_OF_LOSS_T": ("offboard_loss_timeout_s", (0.0, 60.0)),
+    "COM_DL_LOSS_T": ("gcs_loss_timeout_s", (1.0, 3600.0)),
+    "BAT_LOW_THR": ("battery_low", (0.0, 1.0)),
+    "BAT_CRIT_THR": ("battery_critical", (0.0, 1.0)),
 }
+
+
+class Limits:
+    """The ranges every command and setpoint field is checked against (class constants)."""
+
+    range_m = 50_000.0  # farthest target from the origin (flat earth beyond that is wrong)
+    altitude_m = (-500.0, 10_000.0)  # AMSL
+    speed_m_s = 100.0
+    yaw_deg = 360.0
+    yaw_rate_rad_s = 100.0
 
 
 class CommandHandler:
@@ -107,7 +123,7 @@ class CommandHandler:
 
     def _send_param(self, name: str) -> None:
         names = list(PARAMETERS)
-        value = float(getattr(self.vehicle.autopilot.config, PARAMETERS[name]))
+        value = float(getattr(self.vehicle.autopilot.config, PARAMETERS[name][0]))
         self.mav.param_value_send(
             name.encode(), value, mavlink.MAV_PARAM_TYPE_REAL32, len(names), names.index(name)
         )
@@ -131,12 +147,14 @@ class CommandHandler:
         if not self._for_us(msg):
             return
         name = _param_name(msg.param_id)
-        if name not in PARAMETERS or not math.isfinite(msg.param_value):
+        if name not in PARAMETERS:
             return  # PX4 stays silent on unknown parameters too
-        ap = self.vehicle.autopilot
-        changes: dict[str, Any] = {PARAMETERS[name]: float(msg.param_value)}
-        ap.config = replace(ap.config, **changes)
-        self._send_param(name)
+        field, (low, high) = PARAMETERS[name]
+        if low <= msg.param_value <= high:  # NaN fails too
+            ap = self.vehicle.autopilot
+            changes: dict[str, Any] = {field: float(msg.param_value)}
+            ap.config = replace(ap.config, **changes)
+        self._send_param(name)  # the value now in force: a refused change shows as the old one
 
     # -- setpoints -----------------------------------------------------------------------------
 
@@ -188,6 +206,7 @@ class CommandHandler:
             mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
         ):
             alt += v.config.origin[2] - v.autopilot.home[2]
+        self._check_global(msg.lat_int / 1e7, msg.lon_int / 1e7, alt)
         north, east, down = v.global_to_ned(msg.lat_int / 1e7, msg.lon_int / 1e7, alt)
         use_xy = not mask & 0b011
         self._offboard(
@@ -207,6 +226,14 @@ class CommandHandler:
         values = [x for x in (north, east, down, yaw, yaw_rate, *velocity) if x is not None]
         if not all(math.isfinite(x) for x in values):
             raise ValueError("setpoint has non-finite values")
+        if north is not None and math.hypot(north, east or 0.0) > Limits.range_m:
+            raise ValueError("setpoint too far from the origin")
+        if down is not None and not (-Limits.altitude_m[1] <= down <= -Limits.altitude_m[0]):
+            raise ValueError("setpoint altitude out of range")
+        if math.hypot(*velocity) > Limits.speed_m_s or abs(yaw_rate) > Limits.yaw_rate_rad_s:
+            raise ValueError("setpoint velocity out of range")
+        if yaw is not None and abs(yaw) > math.radians(Limits.yaw_deg) * 2:
+            raise ValueError("setpoint yaw out of range")
         ap = self.vehicle.autopilot
         ap.offboard_setpoint(
             OffboardSetpoint(north, east, down, velocity, yaw, yaw_rate, received=ap.link_now)
@@ -245,6 +272,22 @@ class CommandHandler:
             self.unsupported_commands += 1
         self._ack(msg, command, result)
 
+    def _check_global(self, lat: float, lon: float, alt: float) -> None:
+        """ValueError unless ``lat, lon`` are both NaN (here) or on the globe within
+        :attr:`Limits.range_m` of the origin, and ``alt`` is NaN or within
+        :attr:`Limits.altitude_m`."""
+        if math.isfinite(lat) or math.isfinite(lon) or math.isinf(lat) or math.isinf(lon):
+            if not (-90.0 <= lat <= 90.0):
+                raise ValueError(f"latitude {lat:.6g} out of range")
+            if not (-180.0 <= lon <= 180.0):
+                raise ValueError(f"longitude {lon:.6g} out of range")
+            north, east, _ = self.vehicle.global_to_ned(lat, lon, 0.0)
+            if math.hypot(north, east) > Limits.range_m:
+                raise ValueError(f"target {math.hypot(north, east) / 1000:.0f} km away")
+        low, high = Limits.altitude_m
+        if not (math.isnan(alt) or low <= alt <= high):
+            raise ValueError(f"altitude {alt:.6g} m out of range")
+
     def _to_local(self, lat: float, lon: float, alt: float, frame) -> tuple[float, float, float]:
         """A command's global position (NaN parts: current position) to local NED.
 
@@ -252,6 +295,7 @@ class CommandHandler:
         DO_REPOSITION: MAVSDK 4 sends ``do_orbit`` with MAV_FRAME_GLOBAL_RELATIVE_ALT but an
         AMSL altitude, and PX4 flies it at that AMSL altitude.
         """
+        self._check_global(lat, lon, alt)
         v = self.vehicle
         est = v.estimate
         if math.isfinite(lat) and math.isfinite(lon):
@@ -266,11 +310,14 @@ class CommandHandler:
         ap = v.autopilot
         C = mavlink
         if command == C.MAV_CMD_COMPONENT_ARM_DISARM:
+            if p[0] not in (0.0, 1.0):
+                raise ValueError(f"param1 must be 1 (arm) or 0 (disarm), got {p[0]:.6g}")
             force = round(p[1]) == FORCE_MAGIC if math.isfinite(p[1]) else False
-            if p[0] >= 0.5:
+            if p[0] == 1.0:
                 return ap.arm(force).result
             return ap.disarm(force).result
         if command == C.MAV_CMD_NAV_TAKEOFF:
+            self._check_global(math.nan, math.nan, z)  # its latitude and longitude are unused
             altitude = None
             if math.isfinite(z):
                 altitude = z - (v.config.origin[2] - ap.home[2])  # AMSL -> above home
@@ -285,15 +332,19 @@ class CommandHandler:
                 return Result.UNSUPPORTED
             return ap.set_px4_mode(int(p[1]), int(p[2])).result
         if command == C.MAV_CMD_DO_REPOSITION:
+            _check_speed(p[0])
+            _check_yaw(p[3])
             north, east, down = self._to_local(x, y, z, frame)
             speed = p[0] if p[0] > 0 else None
             yaw = math.radians(p[3]) if math.isfinite(p[3]) else None
             return ap.reposition(north, east, down, speed, yaw).result
         if command == C.MAV_CMD_DO_ORBIT:
+            _check_speed(p[1])
             north, east, down = self._to_local(x, y, z, frame)
             behaviour = int(p[2]) if math.isfinite(p[2]) else 0
             return ap.orbit(p[0], p[1], behaviour, (north, east), down).result
         if command == C.MAV_CMD_DO_CHANGE_SPEED:
+            _check_speed(p[1])
             return ap.set_speed(p[1]).result
         if command == C.MAV_CMD_DO_SET_HOME:
             if p[0] >= 0.5:
@@ -321,6 +372,17 @@ class CommandHandler:
             self.telemetry.send_message(C.MAVLINK_MSG_ID_HOME_POSITION)
             return Result.ACCEPTED
         return Result.UNSUPPORTED
+
+
+def _check_speed(speed: float) -> None:
+    """NaN or negative means "the default" in these commands; anything else must be sane."""
+    if (math.isfinite(speed) and speed > Limits.speed_m_s) or math.isinf(speed):
+        raise ValueError(f"speed {speed:.6g} m/s out of range")
+
+
+def _check_yaw(yaw_deg: float) -> None:
+    if not (math.isnan(yaw_deg) or abs(yaw_deg) <= Limits.yaw_deg):
+        raise ValueError(f"yaw {yaw_deg:.6g} deg out of range")
 
 
 def _param_name(raw) -> str:

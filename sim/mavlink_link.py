@@ -4,7 +4,10 @@ PX4 SITL's convention is kept: the vehicle *sends* to ``127.0.0.1:14540 + i`` (t
 API" port) from a local socket, and answers whoever talks to it. So a ground station or
 MAVSDK listens with ``udpin://0.0.0.0:14540``. Any address a valid packet arrives from is
 added as a peer and gets the telemetry too (so ``udpout://`` clients aimed at the bind port
-work as well).
+work as well), until it has been silent for :data:`PEER_TIMEOUT_S`; at most
+:data:`MAX_PEERS` such peers are kept (the least recently heard goes first), so a flood from
+many source ports neither grows the list nor multiplies the telemetry sent. The configured
+target is always kept.
 
 Everything that comes in is untrusted: bytes go through pymavlink's parser in robust mode
 (bad data is counted and dropped), and every handler (:mod:`sim.commands`) runs inside a
@@ -29,6 +32,10 @@ log = logging.getLogger(__name__)
 
 INT32_MAX = 2**31 - 1
 FORCE_MAGIC = 21196  # MAV_CMD_COMPONENT_ARM_DISARM param2: force / kill
+PEER_TIMEOUT_S = 10.0
+"""Link seconds after which a peer that has sent nothing valid is forgotten."""
+MAX_PEERS = 8
+"""Peers kept besides the configured target."""
 
 
 class MavlinkLink:
@@ -65,7 +72,8 @@ class MavlinkLink:
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         self.sock.bind(bind)
         self.sock.setblocking(False)
-        self.peers: list[tuple[str, int]] = [remote]
+        self.remote = remote
+        self._heard: dict[tuple[str, int], float] = {}  # peer -> link time last heard
         self.mav = mavlink.MAVLink(self, srcSystem=sysid, srcComponent=compid)
         self.mav.robust_parsing = True
         self.received = 0
@@ -74,8 +82,16 @@ class MavlinkLink:
         of range, a cable pulled); the vehicle flies on. For tests of a lost link."""
         self.bad_packets = 0
         self.dropped_messages = 0
+        self.send_errors = 0
+        """Messages that could not be encoded (a field out of its wire range): counted, not
+        sent, and the link goes on with the next one."""
         self.telemetry = Telemetry(self)
         self.commands = CommandHandler(self)
+
+    @property
+    def peers(self) -> list[tuple[str, int]]:
+        """Where telemetry goes: the configured target, then the peers heard recently."""
+        return [self.remote, *(p for p in self._heard if p != self.remote)]
 
     @property
     def local_port(self) -> int:
@@ -105,7 +121,10 @@ class MavlinkLink:
     def poll(self, wall: float | None = None) -> int:
         """Read and handle every pending datagram; return how many messages were handled."""
         handled = 0
-        self.vehicle.autopilot.link_now = time.monotonic() if wall is None else wall
+        now = time.monotonic() if wall is None else wall
+        self.vehicle.autopilot.link_now = now
+        for peer in [p for p, heard in self._heard.items() if now - heard > PEER_TIMEOUT_S]:
+            del self._heard[peer]
         for _ in range(1000):  # bounded: a flood cannot starve the physics
             try:
                 data, address = self.sock.recvfrom(65535)
@@ -129,9 +148,15 @@ class MavlinkLink:
                 good = True
                 handled += 1
                 self._handle(msg)
-            if good and address not in self.peers:
-                self.peers.append(address)
+            if good and address != self.remote:
+                self._hear(address, now)
         return handled
+
+    def _hear(self, address: tuple[str, int], now: float) -> None:
+        self._heard.pop(address, None)  # re-inserted last: the dict is in order of hearing
+        if len(self._heard) >= MAX_PEERS:
+            del self._heard[next(iter(self._heard))]
+        self._heard[address] = now
 
     def _fresh_parser(self) -> mavlink.MAVLink:
         mav = mavlink.MAVLink(self, srcSystem=self.sysid, srcComponent=self.compid)

@@ -153,6 +153,8 @@ class SimRunner:
         self._thread: threading.Thread | None = None
         self.wall_started = 0.0
         self.lag_resets = 0
+        self.loop_errors = 0
+        """Exceptions caught around one link's turn of the loop (logged, the loop goes on)."""
 
     @property
     def connection_urls(self) -> list[str]:
@@ -198,8 +200,7 @@ class SimRunner:
                     for _ in range(steps):
                         vehicle.step()
                 for link in self.links:
-                    link.poll(now)
-                    link.send_due(now)
+                    self._serve(link, now, send=True)
             if speed > 0:
                 readable, _, _ = select.select(socks, [], [], tick)
                 if readable:
@@ -207,10 +208,23 @@ class SimRunner:
                         now = time.monotonic()
                         for link in self.links:
                             if link.sock in readable:
-                                link.poll(now)
+                                self._serve(link, now, send=False)
             if self.flight_log is not None and now >= next_flush:
                 next_flush = now + 1.0
                 self.flight_log.flush()
+
+    def _serve(self, link: MavlinkLink, now: float, send: bool) -> None:
+        """One link's turn: read what arrived, send what is due. Nothing raised here may end
+        the loop (every vehicle would stop answering); the handlers and encoders have their
+        own guards, this is the last one."""
+        try:
+            link.poll(now)
+            if send:
+                link.send_due(now)
+        except Exception:
+            self.loop_errors += 1
+            if self.loop_errors <= 10:
+                log.exception("sim: vehicle %d's link", link.sysid)
 
     def start(self) -> SimRunner:
         """Run the loop in a daemon thread."""

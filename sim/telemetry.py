@@ -8,7 +8,9 @@ Rates are wall-clock rates (what a ground station sees), PX4-like defaults, chan
 
 from __future__ import annotations
 
+import logging
 import math
+import struct
 from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -18,6 +20,8 @@ from .px4_types import FlightMode
 
 if TYPE_CHECKING:
     from .mavlink_link import MavlinkLink
+
+log = logging.getLogger(__name__)
 
 # Message id -> default interval in seconds (PX4's "onboard" stream set, thinned).
 DEFAULT_INTERVALS: dict[int, float] = {
@@ -101,7 +105,13 @@ class Telemetry:
             if interval <= 0 or wall < self._next_send.get(msg_id, 0.0):
                 continue
             self._next_send[msg_id] = wall + interval
-            self.send_message(msg_id)
+            try:
+                self.send_message(msg_id)
+            except (struct.error, OverflowError, ValueError, TypeError) as error:
+                # A value beyond the message's wire type: that message is lost, not the link.
+                self.link.send_errors += 1
+                if self.link.send_errors <= 10:
+                    log.warning("sim: message %d not sent: %s", msg_id, error)
         while ap.messages:
             severity, text = ap.messages.popleft()
             self.send_statustext(severity, text)
