@@ -54,7 +54,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--vehicle",
         help="MAVSDK URL of an external autopilot to fly instead of the built-in simulator "
-        "(e.g. udpin://0.0.0.0:14540 for PX4 SITL on this machine)",
+        "(e.g. udpin://127.0.0.1:14540 for PX4 SITL on this machine)",
     )
 
 

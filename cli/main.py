@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
 
 # name -> (module, one-line help)
@@ -18,6 +19,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "eval": ("cli.eval", "evaluate the recogniser on recorded gestures"),
     "reproduce": ("cli.reproduce", "reproduce the thesis's chapter-2 tables"),
     "serve": ("service.main", "run the service: Zenoh in, REST and Zenoh out, drone control"),
+    "router": ("service.router", "run a Zenoh router that lets in only who may fly"),
     "publish": ("tracker.cli", "be a tracker: publish recordings or a scripted mime on Zenoh"),
     "track": ("tracker.track_cmd", "track a person on a camera or video, publish joints on Zenoh"),
 }
@@ -40,6 +42,9 @@ def main(argv: list[str] | None = None) -> int:
     except ModuleNotFoundError as error:
         print(f"pantomime {name}: not available ({error})", file=sys.stderr)
         return 2
+    # SIGTERM stops every subcommand as Ctrl-C does (serve and router install their own):
+    # a process with no handler that runs as PID 1, in a container, would ignore it.
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     command = argparse.ArgumentParser(prog=f"pantomime {name}", description=summary)
     module.configure(command)
     args = command.parse_args(argv[1:])

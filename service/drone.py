@@ -25,7 +25,7 @@ intents out. The MAVSDK plumbing (connection, telemetry, one call at a time) is
 * **A lost link.** Intents that move the vehicle fail at once (no stale command flies when
   the link returns). Land, stop and hover wait for the link and go out when it is back.
 
->>> drone = Drone("udpin://0.0.0.0:14540")  # doctest: +SKIP
+>>> drone = Drone("udpin://127.0.0.1:14540")  # doctest: +SKIP
 >>> await drone.start(); await drone.wait_connected(10)  # doctest: +SKIP
 >>> drone.request(Intent("take_off", source="alice", height_m=3.0))  # doctest: +SKIP
 """
@@ -156,7 +156,7 @@ class Drone:
     Parameters
     ----------
     url : str
-        MAVSDK connection URL, e.g. ``"udpin://0.0.0.0:14540"``.
+        MAVSDK connection URL, e.g. ``"udpin://127.0.0.1:14540"``.
     settings : DroneSettings, optional
     """
 

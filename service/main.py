@@ -15,6 +15,7 @@ import sys
 from collections.abc import AsyncIterator
 
 import uvicorn
+from pydantic import ValidationError
 
 from .api import create_app
 from .runtime import Service
@@ -71,6 +72,16 @@ async def main(settings: ServiceSettings, stop: asyncio.Event | None = None) -> 
         log.info("stopping")
 
 
+def describe(error: ValidationError) -> str:
+    """A settings error on one line, without the values given (they may hold secrets)."""
+    problems = []
+    for e in error.errors(include_url=False, include_input=False, include_context=False):
+        where = ".".join(str(part) for part in e["loc"])
+        message = str(e["msg"]).removeprefix("Value error, ")
+        problems.append(f"{where}: {message}" if where else message)
+    return "; ".join(problems)
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", help="TOML settings file (environment PANTOMIME_* overrides)")
     parser.add_argument("--host")
@@ -104,6 +115,9 @@ def run(args: argparse.Namespace) -> int:
         overrides["drone_url"] = None
     try:
         settings = load_settings(args.config, **overrides)
+    except ValidationError as error:
+        print(f"pantomime serve: {describe(error)}", file=sys.stderr)
+        return 2
     except (OSError, ValueError) as error:
         print(f"pantomime serve: {error}", file=sys.stderr)
         return 2

@@ -88,7 +88,11 @@ class Service:
         if self.drone is not None:
             await self.drone.start()
         zenoh_config = make_config(
-            self.settings.zenoh_mode, self.settings.zenoh_listen, self.settings.zenoh_connect
+            self.settings.zenoh_mode,
+            self.settings.zenoh_listen,
+            self.settings.zenoh_connect,
+            credentials=self.settings.zenoh_credentials(),
+            policy=self.settings.zenoh_policy(),
         )
         self._bridge = ZenohBridge(
             self.hub, zenoh_config, on_decision=self._from_zenoh, on_stop=self._stop_from_zenoh

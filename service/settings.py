@@ -10,22 +10,36 @@ Values are strict: a boolean is ``true`` or ``false`` (any case; in TOML a real 
 never ``"yes"``, ``"on"`` or ``1``, and no number may be NaN or infinite. Unknown keys in
 the file are errors, not ignored (a misspelt safety setting must not fall back silently).
 
-The REST server binds to localhost unless told otherwise. Without a token, endpoints that
-change anything refuse every request.
+Everything listens on loopback unless told otherwise (REST ``127.0.0.1``, Zenoh
+``tcp/127.0.0.1:7447``, MAVSDK ``udpin://127.0.0.1:14540``). Opening any of them to a network
+needs credentials, and the settings refuse to load without them:
+
+* Zenoh beyond loopback needs ``zenoh_users_file`` (who may connect) and the users who are
+  trackers (``zenoh_trackers``): :class:`contract.session.AccessPolicy` says what each may do;
+* REST beyond loopback needs ``token``;
+* MAVLink beyond loopback has no credentials to give (MAVSDK does not sign MAVLink), so it
+  needs ``vehicle_network_trusted = true``: anyone who can send to that port can pose as the
+  vehicle, so only on a link you trust (a radio link, a private network).
+
+Without a token, endpoints that change anything refuse every request.
 """
 
 from __future__ import annotations
 
+import ipaddress
 from pathlib import Path
 from typing import Annotated, Any, Literal
+from urllib.parse import urlsplit
 
-from pydantic import BeforeValidator, Field, field_validator
+from pydantic import BeforeValidator, Field, SecretStr, field_validator, model_validator
 from pydantic_settings import (
     BaseSettings,
     PydanticBaseSettingsSource,
     SettingsConfigDict,
     TomlConfigSettingsSource,
 )
+
+from contract.session import MIN_PASSWORD, AccessPolicy, Credentials, check_listen
 
 
 def _strict_bool(value: Any) -> Any:
@@ -54,13 +68,22 @@ class ServiceSettings(BaseSettings):
     token: str | None = Field(None, min_length=8, description="bearer token for control")
     # Zenoh
     zenoh_mode: Literal["peer", "client", "router"] = "peer"
-    zenoh_listen: list[str] = Field(default_factory=list)
+    zenoh_listen: list[str] = Field(default_factory=lambda: ["tcp/127.0.0.1:7447"])
     zenoh_connect: list[str] = Field(default_factory=list)
+    # Who may fly (contract.session): this service's own Zenoh credentials (to join a router
+    # that asks), and, when it listens, who may connect and what each may do.
+    zenoh_user: str | None = None
+    zenoh_password: SecretStr | None = Field(None, min_length=MIN_PASSWORD)
+    zenoh_users_file: Path | None = None
+    zenoh_services: list[str] = Field(default_factory=list)  # default: [zenoh_user]
+    zenoh_trackers: list[str] = Field(default_factory=list)
+    zenoh_stop: list[str] | None = None  # None: every authenticated user may stop
     # Recogniser
     library: str = "synthetic"
     max_users: int = Field(16, ge=1)
     # Drone (None: recognise only, fly nothing)
-    drone_url: str | None = "udpin://0.0.0.0:14540"
+    drone_url: str | None = "udpin://127.0.0.1:14540"
+    vehicle_network_trusted: StrictBool = False  # needed to listen for MAVLink beyond loopback
     takeoff_height_m: float = Field(3.0, gt=0)
     orbit_radius_m: float = Field(2.0, gt=0)
     # Safety gates (docs/safety.md)
@@ -81,6 +104,45 @@ class ServiceSettings(BaseSettings):
     def _empty_url_is_no_vehicle(cls, value: Any) -> Any:
         return None if value == "" else value
 
+    @model_validator(mode="after")
+    def _nothing_open_without_credentials(self) -> ServiceSettings:
+        if (self.zenoh_user is None) != (self.zenoh_password is None):
+            raise ValueError("zenoh_user and zenoh_password go together")
+        check_listen(self.zenoh_listen, self.zenoh_policy())
+        if not _loopback_host(self.host) and not self.token:
+            raise ValueError(
+                f"refusing to serve REST on {self.host} without a token: set token "
+                "(PANTOMIME_TOKEN, 8+ characters) or host = 127.0.0.1"
+            )
+        vehicle_host = _udpin_host(self.drone_url)
+        if vehicle_host is not None and not _loopback_host(vehicle_host):
+            if not self.vehicle_network_trusted:
+                raise ValueError(
+                    f"refusing to listen for MAVLink on {vehicle_host} (drone_url "
+                    f"{self.drone_url}): MAVLink is not authenticated, so anyone who can reach "
+                    "that port could pose as the vehicle. Use udpin://127.0.0.1:PORT, or set "
+                    "vehicle_network_trusted = true on a link you trust."
+                )
+        return self
+
+    def zenoh_credentials(self) -> Credentials | None:
+        """What this service authenticates with when it connects (None: nothing)."""
+        if self.zenoh_user is None or self.zenoh_password is None:
+            return None
+        return Credentials(self.zenoh_user, self.zenoh_password.get_secret_value())
+
+    def zenoh_policy(self) -> AccessPolicy | None:
+        """Who may connect to this service's Zenoh session (None: no authentication)."""
+        if self.zenoh_users_file is None:
+            return None
+        services = self.zenoh_services or ([self.zenoh_user] if self.zenoh_user else [])
+        if not services:
+            raise ValueError("with zenoh_users_file, name the service's users (zenoh_services)")
+        stop = None if self.zenoh_stop is None else tuple(self.zenoh_stop)
+        return AccessPolicy(
+            self.zenoh_users_file, tuple(services), tuple(self.zenoh_trackers), stop
+        )
+
     @classmethod
     def settings_customise_sources(
         cls,
@@ -95,6 +157,23 @@ class ServiceSettings(BaseSettings):
         if settings_cls.model_config.get("toml_file") is not None:
             sources.append(TomlConfigSettingsSource(settings_cls))
         return tuple(sources)
+
+
+def _loopback_host(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        return False
+
+
+def _udpin_host(url: str | None) -> str | None:
+    """The address MAVSDK listens on for ``udpin://HOST:PORT`` (also the old ``udp://`` form
+    and ``tcpin://``); None for a URL that does not listen (``udpout://``, serial)."""
+    if url is None or urlsplit(url).scheme not in ("udpin", "udp", "tcpin"):
+        return None
+    return urlsplit(url).hostname or ""  # "udp://:14540": every interface
 
 
 def load_settings(path: str | Path | None = None, **overrides: Any) -> ServiceSettings:
@@ -114,7 +193,7 @@ def load_settings(path: str | Path | None = None, **overrides: Any) -> ServiceSe
         pass
 
     class FromFile(ServiceSettings):
-        model_config = SettingsConfigDict(toml_file=path)
+        model_config = SettingsConfigDict(toml_file=path, title="ServiceSettings")
 
     FromFile.__name__ = FromFile.__qualname__ = "ServiceSettings"
     return FromFile(**overrides)

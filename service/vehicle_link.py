@@ -62,7 +62,7 @@ class VehicleLink:
     Parameters
     ----------
     url : str
-        MAVSDK connection URL, e.g. ``"udpin://0.0.0.0:14540"``.
+        MAVSDK connection URL, e.g. ``"udpin://127.0.0.1:14540"``.
     command_timeout_s : float
         Longest wait for one call (MAVSDK itself gives up after ~2 s without an ACK).
     field_origin : tuple of float, optional

@@ -2,7 +2,7 @@
 
 PX4 SITL's convention is kept: the vehicle *sends* to ``127.0.0.1:14540 + i`` (the "offboard
 API" port) from a local socket, and answers whoever talks to it. So a ground station or
-MAVSDK listens with ``udpin://0.0.0.0:14540``. Any address a valid packet arrives from is
+MAVSDK listens with ``udpin://127.0.0.1:14540``. Any address a valid packet arrives from is
 added as a peer and gets the telemetry too (so ``udpout://`` clients aimed at the bind port
 work as well), until it has been silent for :data:`PEER_TIMEOUT_S`; at most
 :data:`MAX_PEERS` such peers are kept (the least recently heard goes first), so a flood from

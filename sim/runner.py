@@ -9,12 +9,13 @@ threads touch a vehicle only through :meth:`SimRunner.call` (which takes the loc
 >>> from sim import SimSettings, running
 >>> with running(SimSettings(base_port=14600, estimator_ready_s=0.2)) as sim:  # doctest: +SKIP
 ...     print(sim.connection_urls[0])
-udpin://0.0.0.0:14600
+udpin://127.0.0.1:14600
 """
 
 from __future__ import annotations
 
 import contextlib
+import ipaddress
 import logging
 import select
 import threading
@@ -87,6 +88,12 @@ class SimSettings:
             if getattr(self, name) not in FAILSAFE_ACTIONS:
                 raise ValueError(f"{name} must be one of {FAILSAFE_ACTIONS}")
 
+    @property
+    def bind_host(self) -> str:
+        """Where the vehicles' own sockets listen: loopback when they talk to this host only
+        (nothing else can command them), every interface when they send elsewhere."""
+        return "127.0.0.1" if _loopback(self.host) else "0.0.0.0"
+
     def vehicle_config(self, index: int) -> VehicleConfig:
         lat, lon, alt = PX4_HOME
         lon += (3.0 * index / (EARTH_RADIUS * 0.6777)) * 57.29577951308232  # 3 m east each
@@ -111,6 +118,15 @@ class SimSettings:
             airframe=QuadrotorParams(battery_capacity_mah=self.battery_capacity_mah),
             autopilot=autopilot,
         )
+
+
+def _loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
 
 
 class SimRunner:
@@ -140,7 +156,7 @@ class SimRunner:
                     vehicle,
                     (settings.host, settings.base_port + i),
                     sysid=settings.sysid + i,
-                    bind=("0.0.0.0", bind_port),
+                    bind=(settings.bind_host, bind_port),
                 )
                 self.vehicles.append(vehicle)
                 self.links.append(link)
@@ -158,8 +174,10 @@ class SimRunner:
 
     @property
     def connection_urls(self) -> list[str]:
-        """What to pass to ``Mavsdk.add_any_connection`` for each vehicle."""
-        return [f"udpin://0.0.0.0:{self.settings.base_port + i}" for i in range(len(self.vehicles))]
+        """What to pass to ``Mavsdk.add_any_connection`` for each vehicle (on loopback when
+        the vehicles send to this host, as the service's defaults expect)."""
+        host = "127.0.0.1" if self.settings.bind_host == "127.0.0.1" else "0.0.0.0"
+        return [f"udpin://{host}:{self.settings.base_port + i}" for i in range(len(self.vehicles))]
 
     @property
     def sim_time(self) -> float:

@@ -26,6 +26,23 @@ def _user_ned(text: str) -> tuple[float, float, float]:
     return north, east, down
 
 
+def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--zenoh-user`` and ``--zenoh-password-file``: the tracker's Zenoh credentials, for a
+    service or router that asks (the password may instead be in PANTOMIME_ZENOH_PASSWORD)."""
+    parser.add_argument("--zenoh-user", help="Zenoh user name, when the service asks for one")
+    parser.add_argument(
+        "--zenoh-password-file",
+        help="file whose first line is the Zenoh password (else $PANTOMIME_ZENOH_PASSWORD)",
+    )
+
+
+def zenoh_credentials(args: argparse.Namespace):
+    """The credentials ``args`` name (ValueError if the password is missing), or None."""
+    from contract.session import credentials_for
+
+    return credentials_for(args.zenoh_user, args.zenoh_password_file)
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     source = parser.add_mutually_exclusive_group(required=True)
     source.add_argument("path", nargs="?", help="a recording folder, recording CSV or dataset file")
@@ -49,6 +66,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--user-ned", type=_user_ned, help="send the user's position NORTH,EAST,DOWN (m from home)"
     )
+    add_zenoh_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -60,14 +78,11 @@ def run(args: argparse.Namespace) -> int:
         if args.loop < 1 or not (args.speed >= 0):
             raise ValueError("--loop must be >= 1 and --speed >= 0")
         tracks = _load(args)
-    except (RecordingError, FileNotFoundError, ValueError) as error:
+        credentials = zenoh_credentials(args)
+    except (RecordingError, OSError, ValueError) as error:
         print(f"pantomime publish: {error}", file=sys.stderr)
         return 2
     import zenoh
-
-    from contract.session import make_config
-
-    from .publish import publish_tracks
 
     seconds = sum(t.duration for t in tracks) * args.loop
     print(
@@ -75,14 +90,31 @@ def run(args: argparse.Namespace) -> int:
         f"{keys.joints(args.user)} ({seconds:.1f} s of motion)"
     )
     try:
-        session = _open(lambda: zenoh.open(make_config(args.mode, connect=args.connect)), args.wait)
+        sent = _publish(args, tracks, credentials)
     except zenoh.ZError as error:
         print(
             f"pantomime publish: no Zenoh session after {args.wait:g} s: {error}", file=sys.stderr
         )
         return 2
-    with session:
-        sent = publish_tracks(
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: a clean stop
+        print("interrupted")
+        return 0
+    print(f"sent {sent} frames")
+    return 0
+
+
+def _publish(args: argparse.Namespace, tracks: list, credentials) -> int:
+    import zenoh
+
+    from contract.session import make_config
+
+    from .publish import publish_tracks
+
+    def open_session():
+        return zenoh.open(make_config(args.mode, connect=args.connect, credentials=credentials))
+
+    with _open(open_session, args.wait) as session:
+        return publish_tracks(
             session,
             args.user,
             tracks * args.loop,
@@ -90,8 +122,6 @@ def run(args: argparse.Namespace) -> int:
             args.user_ned,
             wait_for_subscriber_s=args.wait,
         )
-    print(f"sent {sent} frames")
-    return 0
 
 
 def _open(open_session, wait_s: float):

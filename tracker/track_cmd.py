@@ -35,6 +35,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
+    from contract.session import Credentials
+
     from .camera.camera_pose import CameraPose
 
 TRAIN_MODULE = "tracker.thesis.train_cmd"
@@ -61,6 +63,7 @@ class TrackSettings:
     images_fps: float = 30.0
     max_frames: int | None = None
     wait: float = 10.0
+    credentials: Credentials | None = None  # Zenoh user and password, if the service asks
 
 
 @dataclass
@@ -208,7 +211,12 @@ def _open_session(settings: TrackSettings):
 
     connect = list(settings.connect) or None
     try:
-        return _open(lambda: zenoh.open(make_config(settings.mode, connect=connect)), settings.wait)
+        return _open(
+            lambda: zenoh.open(
+                make_config(settings.mode, connect=connect, credentials=settings.credentials)
+            ),
+            settings.wait,
+        )
     except zenoh.ZError as error:
         raise ConnectionError(f"no Zenoh session after {settings.wait:g} s: {error}") from None
 
@@ -264,6 +272,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--wait", type=float, default=10.0, help="seconds to reach --connect and a subscriber"
     )
+    from .cli import add_zenoh_arguments
+
+    add_zenoh_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -274,6 +285,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     from .camera.blazepose import BlazePoseUnavailable
     from .camera.camera_pose import CameraPose
+    from .cli import zenoh_credentials
 
     try:
         settings = TrackSettings(
@@ -293,6 +305,7 @@ def run(args: argparse.Namespace) -> int:
             images_fps=args.fps,
             max_frames=args.frames,
             wait=args.wait,
+            credentials=zenoh_credentials(args),
         )
         summary = track(settings, on_frame=_progress(settings))
     except (FileNotFoundError, ValueError, BlazePoseUnavailable, OSError) as error:
