@@ -25,8 +25,10 @@ from dataclasses import asdict
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, FastAPI, Header, HTTPException, Path, Query, Request
+from fastapi.exception_handlers import http_exception_handler
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse, StreamingResponse
+from fastapi.responses import JSONResponse, Response, StreamingResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictBool
 
 from contract.keys import USER_PATTERN, check_user
@@ -65,6 +67,27 @@ class ValidationErrorBody(BaseModel):
     detail: list[ValidationProblem]
 
 
+class ErrorBody(BaseModel):
+    """401, 404, 503: why, in one sentence."""
+
+    detail: str
+
+
+def _documented(*codes: int) -> dict[int | str, dict]:
+    why = {401: "Missing or wrong token", 404: "Not found", 503: "No control token configured"}
+    return {code: {"model": ErrorBody, "description": why[code]} for code in codes}
+
+
+async def _http_error(request: Request, error: Exception) -> Response:
+    """FastAPI answers a body it cannot even decode (not UTF-8) with a 400 of its own; it is
+    a malformed request like any other: a 422 in the one shape."""
+    assert isinstance(error, StarletteHTTPException)
+    if error.status_code == 400:
+        problem = {"loc": ["body"], "msg": str(error.detail), "type": "body_invalid"}
+        return JSONResponse({"detail": [problem]}, status_code=422)
+    return await http_exception_handler(request, error)
+
+
 def _validation_error(request: Request, error: Exception) -> JSONResponse:
     """Every 422 in one shape, without the request's values (no ``input``, no ``ctx``)."""
     assert isinstance(error, RequestValidationError)
@@ -97,7 +120,7 @@ async def require_token(
 Operator = Annotated[str, Depends(require_token)]
 
 read = APIRouter(tags=["read"])
-control = APIRouter(prefix="/control", tags=["control"])
+control = APIRouter(prefix="/control", tags=["control"], responses=_documented(401, 503))
 
 
 @read.get("/health")
@@ -132,7 +155,7 @@ async def behaviour_overall(service: ServiceDep) -> dict:
     return {"controller": controller, "current": everyone.get(controller or ""), "users": everyone}
 
 
-@read.get("/behaviour/{user}")
+@read.get("/behaviour/{user}", responses=_documented(404))
 async def behaviour_of(user: UserId, service: ServiceDep) -> dict:
     decision = service.hub.current(user)
     if decision is None:
@@ -140,7 +163,7 @@ async def behaviour_of(user: UserId, service: ServiceDep) -> dict:
     return decision_to_dict(user, decision, service.hub.user_position(user))
 
 
-@read.get("/history/{user}")
+@read.get("/history/{user}", responses=_documented(404))
 async def history(
     user: UserId, service: ServiceDep, limit: Annotated[int, Query(ge=1, le=200)] = 50
 ) -> list[dict]:
@@ -149,7 +172,7 @@ async def history(
     return [decision_to_dict(user, d) for d in service.hub.history(user)[-limit:]]
 
 
-@read.get("/drone")
+@read.get("/drone", responses=_documented(404))
 async def drone(service: ServiceDep) -> dict:
     if service.drone is None:
         raise HTTPException(404, "no vehicle is configured (drone_url is empty)")
@@ -183,7 +206,7 @@ async def events(request: Request, service: ServiceDep) -> StreamingResponse:
     return StreamingResponse(stream(), media_type="text/event-stream")
 
 
-@control.get("")
+@control.get("", responses={401: {}, 503: {}})
 async def control_state(service: ServiceDep) -> dict:
     return _control(service)
 
@@ -230,9 +253,13 @@ def create_app(service: Service) -> FastAPI:
         description="Fly a drone by miming its behaviour: current behaviours, drone, control.",
         version="1",
         max_body_size=MAX_BODY_BYTES,
-        responses={422: {"model": ValidationErrorBody, "description": "Validation Error"}},
+        responses={
+            413: {"description": "Content Too Large (plain text)"},
+            422: {"model": ValidationErrorBody, "description": "Validation Error"},
+        },
     )
     app.add_exception_handler(RequestValidationError, _validation_error)
+    app.add_exception_handler(StarletteHTTPException, _http_error)
     app.state.service = service
     app.include_router(read)
     app.include_router(control)

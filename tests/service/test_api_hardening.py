@@ -85,6 +85,11 @@ def test_every_422_has_one_shape_and_echoes_no_input(model):
                         content=b"{",
                         headers={**GOOD, "content-type": "application/json"},
                     ),
+                    await http.post(  # not UTF-8: FastAPI's own 400 (found by the REST fuzz)
+                        "/control/take",
+                        content=b"\x13s\xff\x18\x1d\xfe",
+                        headers={**GOOD, "content-type": "application/json"},
+                    ),
                     await http.post("/control/gestures", json={"enabled": "yes"}, headers=GOOD),
                     await http.post("/control/gestures", json={"enabled": 1}, headers=GOOD),
                     await http.get("/history/alice", params={"limit": 0}),
