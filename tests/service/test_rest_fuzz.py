@@ -2,9 +2,10 @@
 HTTP, against a service flying a hovering simulated vehicle.
 
 Seeded (``derandomize``) and bounded (``EXAMPLES`` valid and as many invalid cases per
-operation, ~600 requests in all, ~30 s). Every response must be documented and never a 5xx; without the token no
-request changes anything; with it, the control endpoints that fuzzing may call (all but
-``land``) only ever stop, so the vehicle hovers where it was; the hub's counters add up.
+operation, ~600 requests in all, ~20 s). Every response must be documented and never a
+5xx; without the token no request changes anything; with it, the control endpoints that
+fuzzing may call (all but ``land``) only ever stop, so the vehicle hovers where it was; the
+hub's counters add up.
 """
 
 from __future__ import annotations
