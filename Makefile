@@ -10,7 +10,11 @@ STAMP  := $(VENV)/.installed-stamp
 BLAZEPOSE_VENV  := .venv-blazepose
 BLAZEPOSE_STAMP := $(BLAZEPOSE_VENV)/.installed-stamp
 
-.PHONY: install test lint demo bench clean blazepose
+# The upstream Zenoh router for the several-hosts tests (6 min on 2 free cores, 17 min on a
+# busy machine); those tests use pantomime's Python router when it is missing.
+ZENOHD_VERSION := 1.10.2
+
+.PHONY: install test lint demo bench clean blazepose hosts-test zenohd
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -30,7 +34,15 @@ $(BLAZEPOSE_STAMP):
 blazepose: $(BLAZEPOSE_STAMP)
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -m "not hosts"
+
+# Several hosts in network namespaces (root): router, tracker, services, vehicle (tests/hosts).
+hosts-test: $(STAMP)
+	$(BIN)/python -m pytest -q -s -m hosts tests/hosts
+
+zenohd:
+	zenohd --version 2>/dev/null | grep -q "v$(ZENOHD_VERSION)" \
+	  || cargo install zenohd --version $(ZENOHD_VERSION) --locked
 
 lint: $(STAMP)
 	$(BIN)/ruff check recogniser contract tracker sim service evaluation cli tests bench

@@ -194,8 +194,12 @@ class Service:
         return {
             "uptime_s": time.time() - self.started,
             "frames_in": hub.frames_in,
+            "frames_accepted": hub.frames_accepted,
             "frames_dropped": hub.frames_dropped,
             "frames_rejected": self.hub.rejected_frames(),
+            "dropped_by_kind": dict(hub.dropped_by_kind),
+            "rejected_by_reason": dict(hub.rejected_by_reason),
+            "users_evicted": hub.users_evicted,
             "decisions": hub.decisions,
             "last_error": hub.last_error,
             "intents": len(self.intents),

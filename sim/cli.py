@@ -68,6 +68,13 @@ def _add_run_options(parser: argparse.ArgumentParser, with_defaults: bool = True
         help="seconds until the estimator is ready and arming allowed (PX4: ~3.5)",
     )
     g.add_argument("--battery", type=float, default=d.battery, help="initial charge 0..1")
+    g.add_argument(
+        "--start-in-air",
+        type=float,
+        default=d.start_height,
+        metavar="HEIGHT",
+        help="start armed, hovering HEIGHT m above home (tests of a vehicle in flight)",
+    )
     g.add_argument("--duration", type=float, default=d.duration, help="stop after this many s")
     f = parser.add_argument_group("failsafes")
     f.add_argument("--gcs-loss", choices=FAILSAFE_ACTIONS, default=d.gcs_loss_action)
@@ -135,6 +142,7 @@ def run(args: argparse.Namespace) -> int:
         noise=args.noise,
         estimator_ready_s=args.ready_after,
         battery=args.battery,
+        start_height=args.start_in_air,
         gcs_loss_action=args.gcs_loss,
         gcs_loss_timeout_s=args.gcs_loss_timeout,
         offboard_loss_action=args.offboard_loss,

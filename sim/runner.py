@@ -70,6 +70,9 @@ class SimSettings:
     geofence_action: str = "hold"
     duration: float | None = None
     """Wall seconds :func:`main` runs for (``None``: until interrupted)."""
+    start_height: float | None = None
+    """Start every vehicle armed and hovering this many metres above home (``None``: on
+    the ground, disarmed)."""
     autopilot_overrides: dict = field(default_factory=dict)
     """Extra :class:`AutopilotConfig` fields (tests use it for short timers)."""
 
@@ -80,6 +83,8 @@ class SimSettings:
             raise ValueError(
                 f"system ids {self.sysid}..{self.sysid + self.vehicles - 1} exceed 1..255"
             )
+        if self.start_height is not None and not 0.5 <= self.start_height <= 100.0:
+            raise ValueError(f"start_height must be 0.5..100 m, got {self.start_height}")
         if self.speed < 0:
             raise ValueError(f"speed must be >= 0 (0 = as fast as possible), got {self.speed}")
         if not 1 <= self.base_port <= 65535 - self.vehicles:
@@ -158,6 +163,8 @@ class SimRunner:
                     sysid=settings.sysid + i,
                     bind=(settings.bind_host, bind_port),
                 )
+                if settings.start_height is not None:
+                    vehicle.place_in_air(0.0, 0.0, settings.start_height)
                 self.vehicles.append(vehicle)
                 self.links.append(link)
                 if self.flight_log is not None:
