@@ -23,7 +23,9 @@ intents out. The MAVSDK plumbing (connection, telemetry, one call at a time) is
   ``"failed: <why>"`` record; refusals the adapter can tell in advance are
   ``"refused: <why>"``.
 * **A lost link.** Intents that move the vehicle fail at once (no stale command flies when
-  the link returns). Land, stop and hover wait for the link and go out when it is back.
+  the link returns). Land, stop and hover wait for the link and go out when it is back; one
+  that was running when the link dropped waits and is sent again, until it is done or
+  superseded.
 
 >>> drone = Drone("udpin://127.0.0.1:14540")  # doctest: +SKIP
 >>> await drone.start(); await drone.wait_connected(10)  # doctest: +SKIP
@@ -55,6 +57,8 @@ BRAKE_LATENCY_S = 0.5
 BRAKE_DECELERATION = 2.5  # m/s^2
 STOP_NEAR_M = 2.0  # a stop is done when slow and this near where it was aimed
 _WAIT_FOR_LINK = (Action.LAND, Action.STOP, Action.HOVER)  # they wait for a lost link
+RETRY_S = 1.0  # a land, stop or hover that failed goes again after this
+LIVE_RETRIES = 5  # ... at most this many times while the link is up (unbounded while down)
 
 
 @dataclass(frozen=True)
@@ -326,12 +330,39 @@ class Drone:
         self._records.append(CommandRecord(request.requested, request.intent, result, duration))
 
     async def _execute(self, intent: Intent) -> None:
-        if not self._link.ready:
-            if intent.action not in _WAIT_FOR_LINK:
+        if intent.action not in _WAIT_FOR_LINK:
+            if not self._link.ready:
                 raise _Failed("not connected to the vehicle")
-            log.warning("drone: %s waits for the vehicle link", intent.action)
-            while not self._link.ready:  # a stop or a land is never lost to a dropped link
-                await asyncio.sleep(0.1)
+            await self._action(intent)
+            return
+        # A land, stop or hover is never lost to a dropped link: it waits for the link, and
+        # if the link drops while it runs, it waits again and is sent again, until it is
+        # done or superseded (the worker cancels it).
+        failures_on_a_live_link = 0
+        attempt = 0
+        while True:
+            if not self._link.ready:
+                log.warning("drone: %s waits for the vehicle link", intent.action)
+                while not self._link.ready:
+                    await asyncio.sleep(0.1)
+                if attempt and intent.action == Action.LAND and not self._state.in_air:
+                    if not self._state.armed:
+                        return  # it landed (and disarmed) while we could not hear it
+            attempt += 1
+            try:
+                await self._action(intent)
+                return
+            except _Failed as error:
+                # MAVSDK gives up on a command after 2 s and sees a lost link only after 3 s:
+                # a timeout is often the link going. Either way the command goes again.
+                await asyncio.sleep(RETRY_S)
+                if self._link.ready:
+                    failures_on_a_live_link += 1
+                    if failures_on_a_live_link >= LIVE_RETRIES:
+                        raise
+                log.warning("drone: %s failed (%s); sending it again", intent.action, error)
+
+    async def _action(self, intent: Intent) -> None:
         action = {
             Action.TAKE_OFF: self._take_off,
             Action.LAND: self._land,

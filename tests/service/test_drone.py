@@ -345,3 +345,26 @@ async def test_a_second_flight_from_elsewhere_summons_to_the_right_place(flight:
     # The local frame (origin at boot) agrees here, and home is 6 m from both.
     assert drone.state.position_ned is not None
     assert math.dist(drone.state.position_ned[:2], target[:2]) < 0.5
+
+
+async def test_a_stop_under_way_when_the_link_drops_is_sent_again_when_it_is_back(
+    flight: Flight,
+) -> None:
+    """The link drops just after a stop was sent: its goto times out or the link is lost
+    under it. It used to be recorded failed ("goto_location: TIMEOUT", "link lost") and the
+    vehicle flew on with its summon; now it goes again when the link is back."""
+    drone, sim = flight.drone, flight.sim
+    await airborne(drone)
+    drone.request(Intent("summon", "alice", target_ned=(-20.0, 0.0, -3.0)))
+    await until(lambda: speed(drone.state) > 1.0, 20, "the summon under way")
+    link = sim.links[0]
+    stop = Intent("stop", "rest")
+    drone.request(stop)
+    link.cut = True  # at once: the stop's reposition never arrives, or its ACK never returns
+    await until(lambda: not drone.state.connected, 15, "link loss seen")
+    await sim_sleep(sim, 2.0)
+    assert all(c.intent is not stop for c in drone.commands)  # still trying, not failed
+    link.cut = False
+    record = await until_recorded(drone, stop, 40)
+    assert record.result == "ok", record
+    assert speed(drone.state) < 0.3 and drone.state.in_air
