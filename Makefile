@@ -14,7 +14,7 @@ BLAZEPOSE_STAMP := $(BLAZEPOSE_VENV)/.installed-stamp
 # busy machine); those tests use pantomime's Python router when it is missing.
 ZENOHD_VERSION := 1.10.2
 
-.PHONY: install test lint demo bench clean blazepose hosts-test zenohd
+.PHONY: install test lint demo bench clean blazepose browser hosts-test zenohd
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -32,6 +32,13 @@ $(BLAZEPOSE_STAMP):
 	touch $(BLAZEPOSE_STAMP)
 
 blazepose: $(BLAZEPOSE_STAMP)
+
+# Chromium for the console's browser tests (tests/service/test_console.py), from Debian's
+# packages: Playwright drives it, and never downloads a browser of its own. Needs root.
+browser:
+	@command -v chromium >/dev/null || { apt-get update -qq && \
+		DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
+	@chromium --version
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not hosts"

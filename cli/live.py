@@ -33,10 +33,12 @@ from collections.abc import Callable
 from tracker.track_cmd import add_tracking_options
 
 USER = "pilot"
+VIEW_HZ = 5.0  # annotated camera frames a second for the operator's console
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     add_tracking_options(parser, user=USER)
+    parser.set_defaults(publish_view=VIEW_HZ)  # the console shows the camera by default
     parser.add_argument("--no-train", action="store_true", help="never train a missing model")
     parser.add_argument("--vehicle", help="MAVSDK URL of an external autopilot (default: sim)")
     parser.add_argument("--port", type=int, default=8000, help="REST and console port")
@@ -110,6 +112,7 @@ async def _live(args: argparse.Namespace) -> int:
         )
         async with serving(settings) as (service, url):
             print(f"service: REST {url} (docs {url}/docs), vehicle {vehicle}")
+            print(f"operator's console: open {url}/console/")
             print(f"control token for this run: {token}")
             if args.fly:
                 async with httpx.AsyncClient(base_url=url) as client:
@@ -150,6 +153,7 @@ def _track(args: argparse.Namespace, endpoint: str, done: threading.Event) -> No
             user=args.user,
             connect=(endpoint,),
             view=args.view,
+            publish_view=args.publish_view,
             camera_pose=CameraPose.parse(args.camera_pose) if args.camera_pose else None,
             model=args.model,
             speed=args.speed,

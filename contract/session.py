@@ -17,8 +17,8 @@ parts:
   with wrong, credentials is refused before any message is read. Then, by key:
 
   ==============================  ==============================================================
-  ``pantomime/*/joints``          put: ``trackers`` only; subscribe: ``services`` only (people's
-                                  poses are nobody else's business)
+  ``pantomime/*/joints``,         put: ``trackers`` only; subscribe: ``services`` only (people's
+  ``pantomime/*/view``            poses and camera images are nobody else's business)
   ``pantomime/*/behaviour``       put, answer queries (a queryable): ``services`` only; subscribe
                                   and query: every authenticated user
   ``pantomime/control/stop``      put: every authenticated user (``stop=None``, the default), or
@@ -160,6 +160,7 @@ class AccessPolicy:
     def access_control(self) -> dict[str, Any]:
         """Zenoh's ``access_control`` section for this policy (the table above)."""
         joints, behaviours, stop = keys.ALL_JOINTS, keys.ALL_BEHAVIOURS, keys.STOP
+        views = keys.ALL_VIEWS  # a tracker's annotated camera frames, for the console
         rules: list[dict[str, Any]] = []
         subjects: list[dict[str, Any]] = [{"id": "everyone"}]  # every authenticated session
         policies: list[dict[str, Any]] = []
@@ -187,8 +188,8 @@ class AccessPolicy:
             self.services,
             [
                 ("ingress", ["put", "declare_queryable", "reply"], [behaviours]),
-                ("ingress", ["declare_subscriber"], [joints, stop]),
-                ("egress", ["put"], [joints, stop]),
+                ("ingress", ["declare_subscriber"], [joints, views, stop]),
+                ("egress", ["put"], [joints, views, stop]),
                 ("egress", ["query"], [behaviours]),
             ],
         )
@@ -196,7 +197,10 @@ class AccessPolicy:
             allow(
                 "trackers",
                 self.trackers,
-                [("ingress", ["put"], [joints]), ("egress", ["declare_subscriber"], [joints])],
+                [
+                    ("ingress", ["put"], [joints, views]),
+                    ("egress", ["declare_subscriber"], [joints, views]),
+                ],
             )
         allow(
             "everyone",

@@ -30,13 +30,18 @@ log = logging.getLogger(__name__)
 
 DecisionCallback = Callable[[str, Decision, tuple[float, float, float] | None], None]
 """Called on Zenoh's thread with the user, their decision and their tracked position."""
+PayloadCallback = Callable[[str, bytes], None]
+"""Called on Zenoh's thread with a user and the payload of one of their samples."""
 
 
 class ZenohBridge:
     """Declares the subscriber, publisher side and queryable for a :class:`StreamHub`.
 
     ``on_decision`` is called for every decision (after it is published), ``on_stop`` for
-    any put on :data:`contract.keys.STOP`.
+    any put on :data:`contract.keys.STOP`, ``on_frame`` for every joint frame of a valid
+    user once the hub has taken it (the console's skeletons), ``on_view`` for every sample
+    on ``pantomime/<user>/view`` (a tracker's annotated frame). The last two must return
+    at once: they run on the path of every frame.
     """
 
     def __init__(
@@ -45,11 +50,15 @@ class ZenohBridge:
         config: zenoh.Config,
         on_decision: DecisionCallback | None = None,
         on_stop: Callable[[str], None] | None = None,
+        on_frame: PayloadCallback | None = None,
+        on_view: PayloadCallback | None = None,
     ):
         self.hub = hub
         self.config = config
         self.on_decision = on_decision
         self.on_stop = on_stop
+        self.on_frame = on_frame
+        self.on_view = on_view
         self._stack = ExitStack()
         self.session: zenoh.Session | None = None
         self.callback_errors = 0
@@ -58,6 +67,10 @@ class ZenohBridge:
         self.session = self._stack.enter_context(zenoh.open(self.config))
         self._stack.enter_context(self.session.declare_subscriber(keys.ALL_JOINTS, self._on_joints))
         self._stack.enter_context(self.session.declare_subscriber(keys.STOP, self._on_stop))
+        if self.on_view is not None:
+            self._stack.enter_context(
+                self.session.declare_subscriber(keys.ALL_VIEWS, self._on_view)
+            )
         self._stack.enter_context(
             self.session.declare_queryable(keys.ALL_BEHAVIOURS, self._on_query)
         )
@@ -84,7 +97,10 @@ class ZenohBridge:
         if size > MAX_FRAME_BYTES:  # by its size alone: never copied out, never parsed
             self.hub.reject_oversized(key, size)
             return
-        decision = self.hub.ingest(user, sample.payload.to_bytes())
+        payload = sample.payload.to_bytes()
+        decision = self.hub.ingest(user, payload)
+        if self.on_frame is not None:
+            self.on_frame(user, payload)
         if decision is None or self.session is None:
             return
         user_ned = self.hub.user_position(user)
@@ -93,6 +109,19 @@ class ZenohBridge:
         )
         if self.on_decision is not None:
             self.on_decision(user, decision, user_ned)
+
+    def _on_view(self, sample: zenoh.Sample) -> None:
+        try:
+            user = keys.user_of(str(sample.key_expr))
+            if user is None or self.on_view is None:
+                return
+            if len(sample.payload) > keys.MAX_VIEW_BYTES:  # by size, before it is copied
+                self.on_view(user, b"")  # counted there as a bad view, nothing kept
+                return
+            self.on_view(user, sample.payload.to_bytes())
+        except Exception:
+            self.callback_errors += 1
+            log.exception("zenoh: view on %s", str(sample.key_expr)[:100])
 
     def _on_stop(self, sample: zenoh.Sample) -> None:
         # The payload is never read: any put on the key is a stop.

@@ -3,9 +3,9 @@ HTTP, against a service flying a hovering simulated vehicle.
 
 Seeded (``derandomize``) and bounded (``EXAMPLES`` valid and as many invalid cases per
 operation, ~600 requests in all, ~20 s). Every response must be documented and never a
-5xx; without the token no request changes anything; with it, the control endpoints that
-fuzzing may call (all but ``land``) only ever stop, so the vehicle hovers where it was; the
-hub's counters add up.
+5xx; without the token no request changes anything but a stop (which needs none); with it,
+the control endpoints that fuzzing may call (all but ``land``) only ever stop, so the
+vehicle hovers where it was; the hub's counters add up.
 """
 
 from __future__ import annotations
@@ -129,9 +129,7 @@ def test_fuzzed_requests_without_the_token_change_nothing(hovering):
     statuses = _fuzz(url, headers={})
     assert not any(s.startswith("5") for s in statuses), statuses
     assert statuses.get("401", 0) > 0  # the control endpoints refused, every time
-    assert service.intents == type(service.intents)() or all(
-        i["source"] != "rest" for i in service.intents
-    )
+    assert {i["action"] for i in service.intents} <= {"stop"}  # the stop needs no token
     assert service.drone.state.in_air and math.dist(_rest(sim), before) < 1.0
     m = service.hub.metrics
     assert m.frames_in == m.frames_accepted + m.frames_dropped + m.frames_rejected
