@@ -122,7 +122,11 @@ class Service:
         if self.drone is not None:
             await self.drone.start()
         zenoh_config = make_config(
-            self.settings.zenoh_mode, self.settings.zenoh_listen, self.settings.zenoh_connect
+            self.settings.zenoh_mode,
+            self.settings.zenoh_listen,
+            self.settings.zenoh_connect,
+            credentials=self.settings.zenoh_credentials(),
+            policy=self.settings.zenoh_policy(),
         )
         self._bridge = ZenohBridge(
             self.hub,
@@ -212,6 +216,7 @@ class Service:
     async def _watch_streams(self) -> None:
         while True:
             await asyncio.sleep(TICK_S)
+            self.hub.evict_idle()  # users silent for the hub's timeout count as never seen
             stalled = {user: self.hub.seconds_since_frame(user) for user in self.hub.users()}
             state = self.drone.state if self.drone is not None else None
             intent = self.gate.on_tick(time.monotonic(), stalled, state)
@@ -379,8 +384,12 @@ class Service:
         return {
             "uptime_s": time.time() - self.started,
             "frames_in": hub.frames_in,
+            "frames_accepted": hub.frames_accepted,
             "frames_dropped": hub.frames_dropped,
             "frames_rejected": self.hub.rejected_frames(),
+            "dropped_by_kind": dict(hub.dropped_by_kind),
+            "rejected_by_reason": dict(hub.rejected_by_reason),
+            "users_evicted": hub.users_evicted,
             "decisions": hub.decisions,
             "last_error": hub.last_error,
             "intents": len(self.intents),

@@ -9,12 +9,13 @@ threads touch a vehicle only through :meth:`SimRunner.call` (which takes the loc
 >>> from sim import SimSettings, running
 >>> with running(SimSettings(base_port=14600, estimator_ready_s=0.2)) as sim:  # doctest: +SKIP
 ...     print(sim.connection_urls[0])
-udpin://0.0.0.0:14600
+udpin://127.0.0.1:14600
 """
 
 from __future__ import annotations
 
 import contextlib
+import ipaddress
 import logging
 import select
 import threading
@@ -69,6 +70,9 @@ class SimSettings:
     geofence_action: str = "hold"
     duration: float | None = None
     """Wall seconds :func:`main` runs for (``None``: until interrupted)."""
+    start_height: float | None = None
+    """Start every vehicle armed and hovering this many metres above home (``None``: on
+    the ground, disarmed)."""
     autopilot_overrides: dict = field(default_factory=dict)
     """Extra :class:`AutopilotConfig` fields (tests use it for short timers)."""
 
@@ -79,6 +83,8 @@ class SimSettings:
             raise ValueError(
                 f"system ids {self.sysid}..{self.sysid + self.vehicles - 1} exceed 1..255"
             )
+        if self.start_height is not None and not 0.5 <= self.start_height <= 100.0:
+            raise ValueError(f"start_height must be 0.5..100 m, got {self.start_height}")
         if self.speed < 0:
             raise ValueError(f"speed must be >= 0 (0 = as fast as possible), got {self.speed}")
         if not 1 <= self.base_port <= 65535 - self.vehicles:
@@ -86,6 +92,12 @@ class SimSettings:
         for name in ("gcs_loss_action", "offboard_loss_action"):
             if getattr(self, name) not in FAILSAFE_ACTIONS:
                 raise ValueError(f"{name} must be one of {FAILSAFE_ACTIONS}")
+
+    @property
+    def bind_host(self) -> str:
+        """Where the vehicles' own sockets listen: loopback when they talk to this host only
+        (nothing else can command them), every interface when they send elsewhere."""
+        return "127.0.0.1" if _loopback(self.host) else "0.0.0.0"
 
     def vehicle_config(self, index: int) -> VehicleConfig:
         lat, lon, alt = PX4_HOME
@@ -111,6 +123,15 @@ class SimSettings:
             airframe=QuadrotorParams(battery_capacity_mah=self.battery_capacity_mah),
             autopilot=autopilot,
         )
+
+
+def _loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
 
 
 class SimRunner:
@@ -140,8 +161,10 @@ class SimRunner:
                     vehicle,
                     (settings.host, settings.base_port + i),
                     sysid=settings.sysid + i,
-                    bind=("0.0.0.0", bind_port),
+                    bind=(settings.bind_host, bind_port),
                 )
+                if settings.start_height is not None:
+                    vehicle.place_in_air(0.0, 0.0, settings.start_height)
                 self.vehicles.append(vehicle)
                 self.links.append(link)
                 if self.flight_log is not None:
@@ -153,11 +176,15 @@ class SimRunner:
         self._thread: threading.Thread | None = None
         self.wall_started = 0.0
         self.lag_resets = 0
+        self.loop_errors = 0
+        """Exceptions caught around one link's turn of the loop (logged, the loop goes on)."""
 
     @property
     def connection_urls(self) -> list[str]:
-        """What to pass to ``Mavsdk.add_any_connection`` for each vehicle."""
-        return [f"udpin://0.0.0.0:{self.settings.base_port + i}" for i in range(len(self.vehicles))]
+        """What to pass to ``Mavsdk.add_any_connection`` for each vehicle (on loopback when
+        the vehicles send to this host, as the service's defaults expect)."""
+        host = "127.0.0.1" if self.settings.bind_host == "127.0.0.1" else "0.0.0.0"
+        return [f"udpin://{host}:{self.settings.base_port + i}" for i in range(len(self.vehicles))]
 
     @property
     def sim_time(self) -> float:
@@ -198,8 +225,7 @@ class SimRunner:
                     for _ in range(steps):
                         vehicle.step()
                 for link in self.links:
-                    link.poll(now)
-                    link.send_due(now)
+                    self._serve(link, now, send=True)
             if speed > 0:
                 readable, _, _ = select.select(socks, [], [], tick)
                 if readable:
@@ -207,10 +233,23 @@ class SimRunner:
                         now = time.monotonic()
                         for link in self.links:
                             if link.sock in readable:
-                                link.poll(now)
+                                self._serve(link, now, send=False)
             if self.flight_log is not None and now >= next_flush:
                 next_flush = now + 1.0
                 self.flight_log.flush()
+
+    def _serve(self, link: MavlinkLink, now: float, send: bool) -> None:
+        """One link's turn: read what arrived, send what is due. Nothing raised here may end
+        the loop (every vehicle would stop answering); the handlers and encoders have their
+        own guards, this is the last one."""
+        try:
+            link.poll(now)
+            if send:
+                link.send_due(now)
+        except Exception:
+            self.loop_errors += 1
+            if self.loop_errors <= 10:
+                log.exception("sim: vehicle %d's link", link.sysid)
 
     def start(self) -> SimRunner:
         """Run the loop in a daemon thread."""
