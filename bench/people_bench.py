@@ -230,14 +230,16 @@ def plot(curves: dict[str, list[operating_curve.Point]], chosen: float) -> None:
         axis.axvline(limit, color="grey", linestyle=":", label=f"target <= {limit:g}/h")
         axis.axhline(90, color="grey", linestyle="-.", label="target >= 90 %")
         axis.set_xscale("symlog", linthresh=1.0)
-        axis.set_xlabel(
-            f"false {'motion commands' if motion else 'hovers'} per hour of real "
-            "everyday motion (MSRC-12, UTKinect, MSR Action3D)"
-        )
+        axis.set_xlim(left=0)  # rates are never negative: no empty half-axis
+        axis.set_xlabel(f"false {'motion commands' if motion else 'hovers'} per hour")
         axis.grid(alpha=0.3)
         axis.legend(fontsize=8, loc="lower right")
-    axes[0].set_ylabel("mimes commanded through the service (%: generated people + real)")
-    figure.suptitle("Operating curve of the learnt rejection (python -m bench.people_bench)")
+    axes[0].set_ylabel("mimes commanded through the service (%)")
+    figure.suptitle(
+        "Operating curve of the learnt rejection: mimes of generated and real people against\n"
+        "false commands in real everyday motion (MSRC-12, UTKinect, MSR Action3D; "
+        "python -m bench.people_bench)"
+    )
     figure.tight_layout()
     figure.savefig(PNG, dpi=110)
     plt.close(figure)

@@ -162,8 +162,8 @@ def body_frame(
     >>> names = ("shoulder_left", "shoulder_right", "hand_right")
     >>> frame = np.array([[[0.2, 1.4, 0.0], [-0.2, 1.4, 0.0], [-0.2, 1.4, 0.6]]])
     >>> body = body_frame(frame, names, ("hand_right",), 0.8)
-    >>> body.reference, round(float(body.hands["hand_right"].reach[0]), 2)
-    ('shoulders', 0.97)
+    >>> body.reference, round(float(body.hands["hand_right"].reach[0]), 2)  # 0.6 m / (1.9 x 0.4 m)
+    ('shoulders', 0.79)
     """
     offsets = offsets if offsets is not None else Offsets()
     index = {name: i for i, name in enumerate(joint_names)}

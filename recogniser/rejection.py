@@ -15,9 +15,8 @@ evaluation.fit_rejection``. The stream keeps a window only if this probability r
 
 Why trees, not a logistic regression: the rejection must be strict where everyday motion is
 common and lenient where mimes are (a still hand near the head is a scratch, in front of the
-chest a hover; an arc of 0.6 turns is a swing, of 0.9 a circle). A linear model on the same
-features let through a third of the real everyday windows a tree ensemble rejects at the
-same recall (``docs/method-choices.md``, "measured and not kept").
+chest a hover; an arc of 0.6 turns is a swing, of 0.9 a circle): interactions of features,
+which a linear model on the same features cannot express without hand-made products.
 
 The trees are stored as arrays in a complete binary layout (internal nodes ``0..6``,
 children of ``i`` at ``2i + 1`` (``<=`` threshold) and ``2i + 2``; leaves ``7..14``), an early

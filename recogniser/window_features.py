@@ -85,8 +85,8 @@ def pace(path: np.ndarray, dt: float = SAMPLE_DT) -> Pace:
     --------
     >>> t = np.arange(0, 2.0, 0.05)
     >>> wave = np.column_stack([0.08 * np.sin(2 * np.pi * 2.5 * t), 0 * t, 0 * t])
-    >>> round(pace(wave).reversals)  # two reversals per period
-    5
+    >>> pace(wave).reversals  # two a period (5 a second), less the ends the smoothing trims
+    4.5
     """
     n = len(path)
     lag = min(SPEED_LAG, n - 1)

@@ -55,9 +55,12 @@ def test_control_works_while_the_event_stream_is_open_under_asyncio_debug(model)
                     seen: list[dict] = []
 
                     async def two_intents() -> None:
+                        # The stream also carries the console's hello and status events.
                         async for line in lines:
                             if line.startswith("data: "):
-                                seen.append(json.loads(line[6:]))
+                                event = json.loads(line[6:])
+                                if event.get("type") == "intent":
+                                    seen.append(event)
                             if len(seen) == 2:
                                 return
 
