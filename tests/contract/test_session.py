@@ -10,6 +10,7 @@ later message or a query's reply has come through, the earlier one would have to
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Iterator
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
@@ -130,15 +131,19 @@ def test_only_the_service_publishes_and_answers_for_behaviours(users_file) -> No
         with client(endpoint, creds("op")) as forger, client(endpoint, creds("cam")) as reader:
             seen = Heard()
             subscriber = reader.declare_subscriber(keys.ALL_BEHAVIOURS, seen)
+            assert poll_until(lambda: answers(reader) == [b"real"], 5)  # the service answers
+            forger.put(BEHAVIOUR, b"forged behaviour")
+            # A round trip after the put: it has reached the router. (Asked before the forged
+            # queryable exists: a session may answer its own query locally, no round trip.)
+            assert answers(forger) == [b"real"]
+            service.put(BEHAVIOUR, b"from the service")
+            assert poll_until(lambda: seen.of(BEHAVIOUR) == [b"from the service"], 5)
             fake = forger.declare_queryable(
                 keys.ALL_BEHAVIOURS, lambda q: q.reply(BEHAVIOUR, b"forged answer")
             )
-            assert poll_until(lambda: answers(reader) == [b"real"], 5)  # the service answers
-            forger.put(BEHAVIOUR, b"forged behaviour")
-            assert answers(forger) == [b"real"]  # the forged put has reached the router
-            service.put(BEHAVIOUR, b"from the service")
-            assert poll_until(lambda: seen.of(BEHAVIOUR) == [b"from the service"], 5)
-            assert answers(reader) == [b"real"]  # never the forged queryable's answer
+            for _ in range(3):  # never the forged queryable's answer, however long it is up
+                assert answers(reader) == [b"real"]
+                time.sleep(0.2)
             fake.undeclare()
             subscriber.undeclare()
 
