@@ -1,8 +1,9 @@
 """Helpers for running pantomime's parts on loopback: tests, benchmarks and the demo.
 
 Real sockets and sessions only (no mocks): a free port to listen on, a Zenoh endpoint on
-it, polling for a condition that another thread or process will make true, and the
-operator's console in a real headless browser (:func:`console_page`).
+it, polling for a condition that another thread or process will make true, the whole
+service on an event loop of its own thread (:func:`service_in_thread`), and the operator's
+console in a real headless browser (:func:`console_page`).
 """
 
 from __future__ import annotations
@@ -11,8 +12,9 @@ import asyncio
 import contextlib
 import shutil
 import socket
+import threading
 import time
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator, Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +29,48 @@ def free_tcp_port() -> int:
 def loopback_endpoint() -> str:
     """A Zenoh endpoint ``tcp/127.0.0.1:<free port>`` for one session to listen on."""
     return f"tcp/127.0.0.1:{free_tcp_port()}"
+
+
+@contextlib.contextmanager
+def service_in_thread(**settings_values) -> Iterator[tuple[Any, str]]:
+    """The service (a small synthetic library, REST on a free port, Zenoh listening on
+    loopback, ``settings_values`` on top) on an event loop of its own thread; yields the
+    running service and its URL, and stops it on exit."""
+    from recogniser.model import BehaviourModel
+    from recogniser.pipeline import fit_library
+    from recogniser.synthetic_flights import synthetic_behaviours
+
+    from .main import serving
+    from .settings import ServiceSettings
+
+    pipeline, config = fit_library(synthetic_behaviours(40, random_state=0))
+    model = BehaviourModel.from_pipeline(pipeline)
+    ready, stop = threading.Event(), threading.Event()
+    result: dict = {}
+
+    async def main() -> None:
+        values = {"port": 0, "zenoh_listen": [loopback_endpoint()], **settings_values}
+        try:
+            async with serving(ServiceSettings(**values), model=model, config=config) as (
+                service,
+                url,
+            ):
+                result.update(service=service, url=url)
+                ready.set()
+                while not stop.is_set():
+                    await asyncio.sleep(0.05)
+        finally:
+            ready.set()
+
+    thread = threading.Thread(target=asyncio.run, args=(main(),), daemon=True)
+    thread.start()
+    if not (ready.wait(60) and "url" in result):
+        raise RuntimeError("the service did not start")
+    try:
+        yield result["service"], result["url"]
+    finally:
+        stop.set()
+        thread.join(30)
 
 
 def poll_until(

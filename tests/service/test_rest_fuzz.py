@@ -10,11 +10,7 @@ vehicle hovers where it was; the hub's counters add up.
 
 from __future__ import annotations
 
-import asyncio
 import math
-import threading
-from collections.abc import Iterator
-from contextlib import contextmanager
 
 import httpx
 import pytest
@@ -25,50 +21,13 @@ pytest.importorskip("zenoh")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis.errors import Unsatisfiable  # noqa: E402
 
-from recogniser.model import BehaviourModel  # noqa: E402
-from recogniser.pipeline import fit_library  # noqa: E402
-from recogniser.synthetic_flights import synthetic_behaviours  # noqa: E402
-from service.main import serving  # noqa: E402
-from service.settings import ServiceSettings  # noqa: E402
-from service.testing import loopback_endpoint, poll_until  # noqa: E402
+from service.testing import poll_until, service_in_thread  # noqa: E402
 from sim import SimSettings, running  # noqa: E402
 from sim.testing import free_udp_port  # noqa: E402
 
 TOKEN = "fuzz-token-1234"
 EXAMPLES = 25
 NOT_FUZZED = {"GET /events", "POST /control/land"}  # an endless stream; a real landing
-
-
-@contextmanager
-def service_in_thread(**settings_values) -> Iterator[tuple[object, str]]:
-    """The service with its REST server on an event loop of its own thread."""
-    pipeline, config = fit_library(synthetic_behaviours(40, random_state=0))
-    model = BehaviourModel.from_pipeline(pipeline)
-    ready, stop = threading.Event(), threading.Event()
-    result: dict = {}
-
-    async def main() -> None:
-        values = {"port": 0, "zenoh_listen": [loopback_endpoint()], **settings_values}
-        try:
-            async with serving(ServiceSettings(**values), model=model, config=config) as (
-                service,
-                url,
-            ):
-                result.update(service=service, url=url)
-                ready.set()
-                while not stop.is_set():
-                    await asyncio.sleep(0.05)
-        finally:
-            ready.set()
-
-    thread = threading.Thread(target=asyncio.run, args=(main(),), daemon=True)
-    thread.start()
-    assert ready.wait(60) and "url" in result, "the service did not start"
-    try:
-        yield result["service"], result["url"]
-    finally:
-        stop.set()
-        thread.join(30)
 
 
 @pytest.fixture(scope="module")

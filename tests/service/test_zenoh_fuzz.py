@@ -24,13 +24,11 @@ from contract import keys  # noqa: E402
 from contract.payload import MAX_FRAME_BYTES, encode_frame  # noqa: E402
 from contract.session import make_config  # noqa: E402
 from recogniser.joints import JOINTS  # noqa: E402
-from service.testing import loopback_endpoint, poll_until  # noqa: E402
+from service.testing import loopback_endpoint, poll_until, service_in_thread  # noqa: E402
 from sim import SimSettings, running  # noqa: E402
 from sim.testing import free_udp_port  # noqa: E402
 from tracker.publish import drain, wait_for_subscriber  # noqa: E402
 from tracker.scripted_mime import scripted_session  # noqa: E402
-
-from .test_rest_fuzz import service_in_thread  # noqa: E402
 
 N = 3000
 SEED = 12
