@@ -141,24 +141,10 @@ async def _live(args: argparse.Namespace) -> int:
 
 def _track(args: argparse.Namespace, endpoint: str, done: threading.Event) -> None:
     """The tracker, in its own thread: publishes to the service's Zenoh endpoint."""
-    from tracker.camera.camera_pose import CameraPose
-    from tracker.track_cmd import TrackSettings, track
+    from tracker.track_cmd import track, tracking_settings
 
     try:
-        settings = TrackSettings(
-            camera=args.camera,
-            video=args.video,
-            images=args.images,
-            backend=args.backend,
-            user=args.user,
-            connect=(endpoint,),
-            view=args.view,
-            publish_view=args.publish_view,
-            camera_pose=CameraPose.parse(args.camera_pose) if args.camera_pose else None,
-            model=args.model,
-            speed=args.speed,
-            max_frames=args.frames,
-        )
+        settings = tracking_settings(args, connect=(endpoint,))
         summary = track(settings, on_frame=_tracking_lines(args.user))
         print(
             f"tracker: {summary.frames} frames, {summary.fps:.1f} fps, {summary.note}".rstrip(", ")

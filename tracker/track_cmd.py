@@ -304,6 +304,27 @@ def add_tracking_options(parser: argparse.ArgumentParser, user: str) -> None:
     )
 
 
+def tracking_settings(args: argparse.Namespace, **rest) -> TrackSettings:
+    """:class:`TrackSettings` from the options of :func:`add_tracking_options` and the
+    ``--speed`` and ``--frames`` every tracking command takes; ``rest`` are the command's own."""
+    from .camera.camera_pose import CameraPose
+
+    return TrackSettings(
+        camera=args.camera,
+        video=args.video,
+        images=args.images,
+        backend=args.backend,
+        user=args.user,
+        view=args.view,
+        publish_view=args.publish_view,
+        camera_pose=CameraPose.parse(args.camera_pose) if args.camera_pose else None,
+        model=args.model,
+        speed=args.speed,
+        max_frames=args.frames,
+        **rest,
+    )
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "action", nargs="?", choices=["train"], help="train: build the thesis pose model"
@@ -334,27 +355,16 @@ def run(args: argparse.Namespace) -> int:
         print(f"pantomime track: unexpected arguments {args.train_args}", file=sys.stderr)
         return 2
     from .camera.blazepose import BlazePoseUnavailable
-    from .camera.camera_pose import CameraPose
     from .cli import zenoh_credentials
 
     try:
-        settings = TrackSettings(
-            camera=args.camera,
-            video=args.video,
-            images=args.images,
-            backend=args.backend,
-            user=args.user,
+        settings = tracking_settings(
+            args,
             connect=tuple(args.connect or ()),
             mode=args.mode,
             save=args.save,
-            view=args.view,
-            publish_view=args.publish_view,
-            camera_pose=CameraPose.parse(args.camera_pose) if args.camera_pose else None,
             focal=args.focal,
-            model=args.model,
-            speed=args.speed,
             images_fps=args.fps,
-            max_frames=args.frames,
             wait=args.wait,
             credentials=zenoh_credentials(args),
         )

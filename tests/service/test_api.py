@@ -11,9 +11,6 @@ zenoh = pytest.importorskip("zenoh")
 from contract import keys  # noqa: E402
 from contract.payload import encode_frame  # noqa: E402
 from contract.session import make_config  # noqa: E402
-from recogniser.model import BehaviourModel  # noqa: E402
-from recogniser.pipeline import fit_library  # noqa: E402
-from recogniser.synthetic_flights import synthetic_behaviours  # noqa: E402
 from service.main import serving  # noqa: E402
 from service.settings import ServiceSettings  # noqa: E402
 from service.testing import loopback_endpoint  # noqa: E402
@@ -21,12 +18,6 @@ from tracker.publish import drain, wait_for_subscriber  # noqa: E402
 from tracker.scripted_mime import scripted_session  # noqa: E402
 
 TOKEN = "test-token-123"
-
-
-@pytest.fixture(scope="module")
-def model():
-    pipeline, config = fit_library(synthetic_behaviours(60, random_state=0))
-    return {"model": BehaviourModel.from_pipeline(pipeline), "config": config}
 
 
 USER_NED = (6.0, -2.0, 0.0)

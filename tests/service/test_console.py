@@ -25,9 +25,6 @@ pytest.importorskip(
 
 from contract import keys  # noqa: E402
 from contract.session import make_config  # noqa: E402
-from recogniser.model import BehaviourModel  # noqa: E402
-from recogniser.pipeline import fit_library  # noqa: E402
-from recogniser.synthetic_flights import synthetic_behaviours  # noqa: E402
 from service.main import serving  # noqa: E402
 from service.settings import ServiceSettings  # noqa: E402
 from service.testing import (  # noqa: E402
@@ -80,12 +77,6 @@ INKED = """(selector) => {
   }
   return n;
 }"""
-
-
-@pytest.fixture(scope="module")
-def model():
-    pipeline, config = fit_library(synthetic_behaviours(60, random_state=0))
-    return {"model": BehaviourModel.from_pipeline(pipeline), "config": config}
 
 
 def _settings(endpoint: str, **extra) -> ServiceSettings:

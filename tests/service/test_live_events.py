@@ -15,9 +15,6 @@ zenoh = pytest.importorskip("zenoh")
 from contract import keys  # noqa: E402
 from contract.session import make_config  # noqa: E402
 from recogniser.joints import JOINTS  # noqa: E402
-from recogniser.model import BehaviourModel  # noqa: E402
-from recogniser.pipeline import fit_library  # noqa: E402
-from recogniser.synthetic_flights import synthetic_behaviours  # noqa: E402
 from service.main import serving  # noqa: E402
 from service.settings import ServiceSettings  # noqa: E402
 from service.testing import loopback_endpoint, poll_until_async  # noqa: E402
@@ -25,12 +22,6 @@ from tracker.publish import publish_tracks, wait_for_subscriber  # noqa: E402
 from tracker.scripted_mime import scripted_session  # noqa: E402
 
 TOKEN = "events-token-123"
-
-
-@pytest.fixture(scope="module")
-def model():
-    pipeline, config = fit_library(synthetic_behaviours(60, random_state=0))
-    return {"model": BehaviourModel.from_pipeline(pipeline), "config": config}
 
 
 def _settings(endpoint: str, **extra) -> ServiceSettings:
