@@ -127,7 +127,8 @@ def choose(
         return min(
             points,
             key=lambda p: (
-                p.summary("real everyday").false_motion + wrong_fraction(p),
+                p.summary("real everyday").false_motion,
+                wrong_fraction(p),
                 -p.threshold,
             ),
         )

@@ -141,10 +141,10 @@ class DecisionMaker:
         return self._times[end - self._count : end], self._positions[end - self._count : end]
 
     def observe(self, now: float) -> Observation:
-        """The hop's observation at ``now`` over the buffered frames (no vote)."""
+        """The hop's observation at ``now`` over the buffered frames (no vote); the observer
+        takes its windows from them."""
         times, positions = self._recent()
-        first = int(np.searchsorted(times, now - self.config.window))
-        return self.observer.observe(times[first:], positions[first:], now)
+        return self.observer.observe(times, positions, now)
 
     def _decide(self, now: float) -> Decision:
         observation = self.observe(now)
