@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 from sklearn.pipeline import Pipeline
 
+from contract.fitted import shipped_rejection
 from recogniser.classifier import BiasCompensatedKNN
 from recogniser.evaluation import (
     count_false_commands,
@@ -95,7 +96,7 @@ def latency(quick: bool) -> list[dict]:
     y = np.array([t.label for t in library])
     windows = prepare_flights(synthetic_behaviours(10 if quick else 40, random_state=1), config)
     pipeline = make_classifier(config).fit(X, y)
-    lean = BehaviourModel.from_pipeline(pipeline)
+    lean = BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection())
     paths = np.transpose(windows, (0, 2, 1))  # the lean model takes (n, l, d)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -212,7 +213,7 @@ def false_commands(quick: bool) -> tuple[list[dict], dict]:
     from tracker.importers import load_msrc12, load_utkinect
 
     pipeline, config = fit_library(synthetic_behaviours(100, random_state=0))
-    model = BehaviourModel.from_pipeline(pipeline)
+    model = BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection())
     sources = {
         "MSRC-12": (sorted((DATA / "MSRC12" / "data").glob("*.csv.xz")), load_msrc12),
         "UTKinect": (

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from contract.fitted import shipped_rejection
 from recogniser.model import BehaviourModel
 from recogniser.pipeline import RecogniserConfig, fit_library
 from recogniser.streaming import run_stream
@@ -152,7 +153,7 @@ def measure(quick: bool = False) -> list[dict]:
     """Every number of this benchmark as rows (quantity, value, unit, command)."""
     command = f"{COMMAND} --quick" if quick else COMMAND
     pipeline, config = fit_library(synthetic_behaviours(100, random_state=0))
-    model = BehaviourModel.from_pipeline(pipeline)
+    model = BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection())
     rows = scripted(model, config, range(10) if quick else range(20), command)
     if (DATA / "MSRC12").is_dir() or (DATA / "UTKinect_Action3D").is_dir():
         rows += false_commands(model, config, quick, command)

@@ -28,11 +28,11 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
+from contract.fitted import shipped_rejection
 from evaluation import mimes, operating_curve
 from evaluation.scoring import Summary, score_recording
 from evaluation.service_path import run_service
 from evaluation.windows import Recording, record, replay
-from recogniser.rejection import default_rejection
 
 COMMAND = "python -m bench.people_bench"
 PNG = Path(__file__).resolve().parent / "operating_curve.png"
@@ -111,7 +111,7 @@ def measure(quick: bool = False) -> list[dict]:
     if not data.is_dir():
         return [_row("shared data", "absent", "", command)]
     model, config = train()
-    rejection = default_rejection()
+    rejection = shipped_rejection()
     rows: list[dict] = [
         _row(
             "rejection threshold shipped (chosen on the cross-validated tuning curve)",

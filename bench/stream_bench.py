@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 
+from contract.fitted import shipped_rejection
 from recogniser.model import BehaviourModel, Scores
 from recogniser.pipeline import fit_library
 from recogniser.streaming import DecisionMaker
@@ -49,7 +50,7 @@ def _per_frame_us(model, config, sessions, repeats: int) -> float:
 
 def measure(quick: bool = False) -> list[dict]:
     pipeline, config = fit_library(synthetic_behaviours(100, random_state=0))
-    lean = BehaviourModel.from_pipeline(pipeline)
+    lean = BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection())
     peer = _SklearnRoute(**{f: getattr(lean, f) for f in lean.__dataclass_fields__})
     object.__setattr__(peer, "pipeline", pipeline)
     sessions = [scripted_session(random_state=s)[0] for s in range(2 if quick else 5)]

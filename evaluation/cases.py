@@ -29,7 +29,7 @@ Sources, their parts and their seeds are fixed in :mod:`evaluation.splits`.
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -47,7 +47,7 @@ from tracker.importers import (
 )
 
 from . import people
-from .splits import Dataset, Part, part_of, seeds
+from .splits import TEST_SEEDS, Dataset, Part, SplitError, part_of, seeds, tuning_seeds
 from .truth import MimeTruth, NonMimeSpan
 
 PAD_SECONDS = 1.5
@@ -266,3 +266,69 @@ def scripted(seeds_: range) -> Iterator[Case]:
             cursor = mime.episode_end
         rests.append(NonMimeSpan("rest", cursor, float(track.times[-1])))
         yield Case(f"scripted:{seed}", track, mimes, tuple(rests))
+
+
+def session_case(name: str, session) -> Case:
+    """A generated session (:class:`evaluation.people.Session`) as a case."""
+    return Case(
+        name, session.track, session.mimes, session.non_mimes, group=session.tracker.joint_set
+    )
+
+
+def flight_mimes(
+    seeds_: Iterable[int], library: Sequence[JointTrack], part: Part = Part.TUNING
+) -> Iterator[Case]:
+    """Flight-mime sessions (:func:`evaluation.flight_mimes.flight_session`) tracing
+    ``library``'s flights; tuning seeds are what the rejection is fitted on, test seeds
+    (``part`` test) only say how well it fits flight-mimes it never saw."""
+    from .flight_mimes import flight_session, flight_shapes
+
+    shapes = flight_shapes(library)
+    for seed in _part_seeds(seeds_, part):
+        yield session_case(f"flights:{seed}", flight_session(seed, library, shapes=shapes))
+
+
+def drawn_shapes(seeds_: Iterable[int], part: Part = Part.TUNING) -> Iterator[Case]:
+    """Sessions of shapes drawn in the air (:func:`evaluation.drawn_shapes.shapes_session`);
+    tuning seeds are fitted on, test seeds only reported."""
+    from .drawn_shapes import shapes_session
+
+    for seed in _part_seeds(seeds_, part):
+        yield session_case(f"shapes:{seed}", shapes_session(seed))
+
+
+def _part_seeds(seeds_: Iterable[int], part: Part) -> list[int]:
+    chosen = [int(s) for s in seeds_]
+    if part is Part.TUNING:
+        return tuning_seeds(chosen)
+    outside = [s for s in chosen if s not in TEST_SEEDS]
+    if outside:
+        raise SplitError(f"seeds {outside[:5]} are not test seeds")
+    return chosen
+
+
+def independent(kind: str, count: int, flights: Sequence[JointTrack] = ()) -> Iterator[Case]:
+    """The independent people generator's sessions (:mod:`evaluation.independent`, written
+    without reading :mod:`evaluation.people`; test only: nothing is ever chosen on it):
+    ``kind`` ``"mimes"``, ``"everyday"``, ``"shapes"`` or ``"traced"`` (session ``k`` a
+    hand tracing ``flights[k]``), seeds ``0..count - 1``."""
+    from . import independent as generator
+
+    for seed in range(count):
+        if kind == "mimes":
+            session = generator.mime_session(seed)
+        elif kind == "everyday":
+            session = generator.everyday_session(seed)
+        elif kind == "shapes":
+            session = generator.shapes_session(seed)
+        elif kind == "traced":
+            session = generator.traced_session(seed, [flights[seed % len(flights)]])
+        else:
+            raise ValueError(f"unknown kind of independent session {kind!r}")
+        yield Case(
+            f"independent {kind}:{seed}",
+            session.track,
+            session.mimes,
+            session.non_mimes,
+            group=session.joint_set,
+        )

@@ -113,6 +113,7 @@ def sources(data: Path, quick: bool = False) -> list[Source]:
 
         rows += [
             Source("people mimes", part.value, f"mime_session {span}", people),
+            *_flight_and_shape_rows(part, n),
             Source("MSR Action3D a09 circles", part.value, f"subjects {msr}", circles),
             Source("people everyday", part.value, f"everyday_session {span}, 60 s", everyday),
             Source("MSR Action3D other actions", part.value, f"subjects {msr}", msr_other),
@@ -138,13 +139,66 @@ def sources(data: Path, quick: bool = False) -> list[Source]:
             lambda: cases.labanotation(data, comehere=False),
         ),
         Source(
-            "scripted (tuned on)",
+            "scripted person (ours)",
             Part.TUNING.value,
             "scripted_session seeds 0-19",
             lambda: cases.scripted(range(10 if quick else 20)),
         ),
+        *independent_rows(n),
     ]
     return rows
+
+
+def _flight_and_shape_rows(part: Part, n: int) -> list[Source]:
+    """Test part only: flight-mimes and drawn shapes of seeds no fit or choice saw (their
+    tuning seeds are the rejection's fit and curve data, :mod:`evaluation.fit_rejection`)."""
+    if part is not Part.TEST:
+        return []
+    span = f"seeds {TEST_SEEDS.start}-{TEST_SEEDS.start + n - 1}"
+
+    def flights():
+        from .fit_rejection import traced_library
+
+        return cases.flight_mimes(TEST_SEEDS[:n], traced_library(), Part.TEST)
+
+    return [
+        Source("flight-mimes", part.value, f"flight_session {span}", flights),
+        Source(
+            "drawn shapes",
+            part.value,
+            f"shapes_session {span}",
+            lambda: cases.drawn_shapes(TEST_SEEDS[:n], Part.TEST),
+        ),
+    ]
+
+
+INDEPENDENT = "independent"
+"""Row names of the independent generator's sources start with this."""
+
+
+def independent_rows(n: int) -> list[Source]:
+    """The independent people generator (:mod:`evaluation.independent`; test only): its mimes,
+    everyday motion and drawn shapes, and a hand tracing the drone's own orbits and summons
+    as our simulator flies them (``pantomime sim record``'s flights, seed 7)."""
+
+    def traced(behaviour: str):
+        from sim.record import record_behaviours
+
+        flights = record_behaviours(10, seed=7, behaviours=(behaviour,))
+        return cases.independent("traced", 10, flights)
+
+    return [
+        Source(f"{INDEPENDENT} mimes", Part.TEST.value, f"mime_session seeds 0-{n - 1}",
+               lambda: cases.independent("mimes", n)),
+        Source(f"{INDEPENDENT} everyday", Part.TEST.value, f"everyday_session seeds 0-{n - 1}",
+               lambda: cases.independent("everyday", n)),
+        Source(f"{INDEPENDENT} shapes", Part.TEST.value, f"shapes_session seeds 0-{n - 1}",
+               lambda: cases.independent("shapes", n)),
+        Source(f"{INDEPENDENT} traced orbits", Part.TEST.value,
+               "traced_session seeds 0-9, sim circles (seed 7)", lambda: traced("circle")),
+        Source(f"{INDEPENDENT} traced summons", Part.TEST.value,
+               "traced_session seeds 0-9, sim summons (seed 7)", lambda: traced("summon")),
+    ]
 
 
 def offline_emissions(model: BehaviourModel, config: RecogniserConfig) -> Producer:

@@ -103,8 +103,12 @@ class Session:
     seed: int
 
 
-class _Timeline:
-    """The session being built on the DT grid: both hands (body frame), hips and yaw."""
+class Timeline:
+    """The session being built on the DT grid: both hands (body frame), hips and yaw.
+
+    Shared with :mod:`evaluation.flight_mimes`, whose strokes are traced flights: a mime is
+    a drawn :class:`~evaluation.strokes.Stroke` performed in an episode (:meth:`perform`).
+    """
 
     def __init__(
         self,
@@ -185,8 +189,18 @@ class _Timeline:
         self.spans.append(NonMimeSpan(everyday.WALK, spans_start, self.now))
 
     def mime(self, behaviour: str) -> None:
+        stroke = strokes.DRAW[behaviour](self.body, self.person.side, self.rng, self.ranges)
+        self.perform(stroke, holds=behaviour != HOVER)
+
+    def perform(self, stroke: strokes.Stroke, holds: bool = True, mime: bool = True) -> None:
+        """One mime episode of ``stroke`` by the person's miming hand: a preparation from
+        wherever the hand is (0.3-1.0 s), a hold before the stroke and one after it (each
+        none in 35 %, else 0.1-1.0 s; none at all unless ``holds``), the stroke, a
+        retraction to rest (0.3-1.2 s); the other hand hangs, or rests on the hip (15 %).
+        Not a ``mime`` (a drawn shape that means nothing to the drone): the whole episode is
+        a non-mime span labelled with the stroke's name."""
         rng, body, side = self.rng, self.body, self.person.side
-        stroke = strokes.DRAW[behaviour](body, side, rng, self.ranges)
+        behaviour = stroke.behaviour
         other = _other(side)
         other_at = body.rest_hand(other)
         if rng.random() < 0.15:  # the other hand on the hip
@@ -194,26 +208,29 @@ class _Timeline:
         hands = dict(zip(("left", "right"), self.hands, strict=True))
         episode_start = self.now
         seconds = rng.uniform(0.3, 1.0)
-        self._pair(
+        self.pair(
             side,
             transfer(hands[side], stroke.path[0], seconds, rng),
             transfer(hands[other], other_at, seconds, rng),
         )
-        holds = [0.0, 0.0]
-        if behaviour != HOVER and rng.random() > 0.35:
-            holds[0] = self._hold(side, stroke.path[0], rng.uniform(0.1, 1.0), other_at)
+        held = [0.0, 0.0]
+        if holds and rng.random() > 0.35:
+            held[0] = self.hold_hand(side, stroke.path[0], rng.uniform(0.1, 1.0), other_at)
         start = self.now
-        self._pair(side, stroke.path, hold(other_at, stroke.seconds + DT, rng))
+        self.pair(side, stroke.path, hold(other_at, stroke.seconds + DT, rng))
         end = self.now - DT
-        if behaviour != HOVER and rng.random() > 0.35:
-            holds[1] = self._hold(side, stroke.path[-1], rng.uniform(0.1, 1.0), other_at)
+        if holds and rng.random() > 0.35:
+            held[1] = self.hold_hand(side, stroke.path[-1], rng.uniform(0.1, 1.0), other_at)
         seconds = rng.uniform(0.3, 1.2)
-        self._pair(
+        self.pair(
             side,
             transfer(stroke.path[-1], body.rest_hand(side), seconds, rng),
             transfer(self.hands[0 if other == "left" else 1], body.rest_hand(other), seconds, rng),
         )
-        detail = {**stroke.detail, "hold_before": holds[0], "hold_after": holds[1]}
+        if not mime:
+            self.spans.append(NonMimeSpan(behaviour, episode_start, self.now))
+            return
+        detail = {**stroke.detail, "hold_before": held[0], "hold_after": held[1]}
         if "normal" in detail:  # a circle: its plane and centre as the camera sees them
             detail["normal"] = self._to_camera(np.asarray(detail["normal"]))
             detail["centre"] = self._to_camera(np.asarray(detail["centre"]) - body.torso_joint)
@@ -221,15 +238,18 @@ class _Timeline:
             MimeTruth(behaviour, start, end, episode_start, self.now, self.person.hand, detail)
         )
 
-    def _pair(self, side: str, mover: np.ndarray, other: np.ndarray) -> None:
+    def pair(self, side: str, mover: np.ndarray, other: np.ndarray) -> None:
+        """Add the miming hand's ``mover`` path and the other hand's, cut to the shorter."""
         n = min(len(mover), len(other))
         mover, other = mover[:n], other[:n]
         self.add(*((mover, other) if side == "left" else (other, mover)))
 
-    def _hold(self, side: str, point: np.ndarray, seconds: float, other_at: np.ndarray) -> float:
+    def hold_hand(
+        self, side: str, point: np.ndarray, seconds: float, other_at: np.ndarray
+    ) -> float:
         """Hold the miming hand at ``point``; returns the seconds actually held."""
         before = self.n
-        self._pair(side, hold(point, seconds, self.rng), hold(other_at, seconds + DT, self.rng))
+        self.pair(side, hold(point, seconds, self.rng), hold(other_at, seconds + DT, self.rng))
         return (self.n - before) * DT
 
     def _to_camera(self, vector: np.ndarray) -> tuple[float, ...]:
@@ -299,15 +319,15 @@ def mime_session(
     rng = np.random.default_rng([int(seed), _MIME_KIND])
     person = Person.draw(rng)
     drawn_tracker = TrackerModel.draw(rng)
-    timeline = _Timeline(person, rng, ranges)
+    timeline = Timeline(person, rng, ranges)
     order = [str(b) for b in rng.permutation(BEHAVIOURS)]
     if everyday_motion and rng.random() < 0.5:
-        _walk_up(timeline)
+        walk_up(timeline)
     else:
         timeline.rest(rng.uniform(1.5, 2.5))
     for k in range(n_mimes):
         if everyday_motion and rng.random() < 0.15:
-            _walk_aside(timeline)
+            walk_aside(timeline)
         if everyday_motion and rng.random() < 0.5:
             timeline.act(everyday.choose_act(rng))
         timeline.rest(rng.uniform(0.3, 3.0))
@@ -316,7 +336,7 @@ def mime_session(
     if everyday_motion and rng.random() < 0.5:
         timeline.act(everyday.choose_act(rng))
         timeline.rest(rng.uniform(0.5, 1.5))
-    return _observe(timeline, tracker or drawn_tracker, int(seed))
+    return observe_session(timeline, tracker or drawn_tracker, int(seed))
 
 
 def everyday_session(
@@ -326,21 +346,21 @@ def everyday_session(
     rng = np.random.default_rng([int(seed), _EVERYDAY_KIND])
     person = Person.draw(rng)
     drawn_tracker = TrackerModel.draw(rng)
-    timeline = _Timeline(person, rng)
+    timeline = Timeline(person, rng)
     timeline.rest(rng.uniform(0.5, 1.5))
     while timeline.now < seconds:
         draw = rng.random()
         if draw < 0.1:
-            _walk_aside(timeline)
+            walk_aside(timeline)
         elif draw < 0.2:
             timeline.rest(rng.uniform(0.5, 3.0))
         else:
             timeline.act(everyday.choose_act(rng))
         timeline.rest(rng.uniform(0.1, 0.8))
-    return _observe(timeline, tracker or drawn_tracker, int(seed))
+    return observe_session(timeline, tracker or drawn_tracker, int(seed))
 
 
-def _walk_up(timeline: _Timeline) -> None:
+def walk_up(timeline: Timeline) -> None:
     rng, person = timeline.rng, timeline.person
     end = person.spot()
     start = end + [rng.uniform(-1.0, 1.0), 0.0, -rng.uniform(1.0, 2.5)]
@@ -349,7 +369,7 @@ def _walk_up(timeline: _Timeline) -> None:
     timeline.walk(start, end, person.yaw)
 
 
-def _walk_aside(timeline: _Timeline) -> None:
+def walk_aside(timeline: Timeline) -> None:
     """Walk to a new spot 0.5-2 m away that the camera still sees, facing it as before."""
     rng = timeline.rng
     for _ in range(20):
@@ -363,11 +383,13 @@ def _walk_aside(timeline: _Timeline) -> None:
     timeline.walk(timeline.spot.copy(), target, yaw)
 
 
-def _observe(timeline: _Timeline, tracker: TrackerModel, seed: int) -> Session:
+def observe_session(
+    timeline: Timeline, tracker: TrackerModel, seed: int, source: str = "people"
+) -> Session:
     """Sample the motion as the tracker would and package it with its ground truth."""
     grid, world = timeline.positions()
     times, frames, names = observe(grid, world, tracker, timeline.rng)
-    track = JointTrack(times, frames, names, subject=f"people-{seed}", source=f"people:{seed}")
+    track = JointTrack(times, frames, names, subject=f"{source}-{seed}", source=f"{source}:{seed}")
     mimes = tuple(_with_tracked_fraction(m, track) for m in timeline.mimes)
     return Session(track, mimes, tuple(timeline.spans), timeline.person, tracker, seed)
 

@@ -127,7 +127,7 @@ class ReplayObserver(WindowObserver):
         hop = self._hops[now]
         if not hop.candidates:
             return Observation(hop.reason, None, (), self.config.window)
-        return select(hop.scored, (), self.config.rejection_threshold, self.config.window)
+        return select(hop.scored, (), self.threshold, self.config.window)
 
 
 def _stream_with(observer_factory: Callable[[tuple[str, ...]], WindowObserver], model, config):

@@ -16,7 +16,6 @@ from dataclasses import asdict, dataclass, field
 
 from .joints import HANDS
 from .normalise import HUMAN_SCALE_FLOOR, ROBOT_SCALE_FLOOR
-from .rejection_parameters import THRESHOLD as REJECTION_THRESHOLD
 
 
 @dataclass(frozen=True)
@@ -29,12 +28,14 @@ class RecogniserConfig:
         ``centre`` the stacked PCA.
     Normalisation
         ``human_scale_floor`` / ``robot_scale_floor`` in metres; ``origin`` ``"start"`` or
-        ``"mean"``; ``align_circles``: the circle hypothesis of a window is its path turned so
-        that the plane it moves in is level and cut to its newest ``circle_turns`` turns (a
-        circle is a circle in any plane and for any number of turns; the library's circles
-        are level and about one turn); ``newest_stroke``: the summon hypothesis of a
-        to-and-fro window is its newest stroke (beckoning pulls again and again; the
-        library's summons are one approach).
+        ``"mean"``; ``level_planar``: a window is also read levelled, its path turned so
+        that the plane it moves in is level and cut to its newest ``planar_turns`` turns, for
+        the behaviours whose flights are planar figures (a circle is a circle in any plane
+        and for any number of turns; the library's circles are level and about one turn);
+        ``newest_stroke``: a to-and-fro window is also read as its newest stroke, for the
+        behaviours whose flights are strokes (beckoning pulls again and again; the library's
+        summons are one approach). Which behaviours are planar or strokes is learnt from
+        their flights (:mod:`recogniser.flight_shape`).
     Body part (:mod:`recogniser.body_frame`; heights in arm lengths from the shoulder)
         ``candidates`` the joints that may mime; a hand is *active* in a window when it is
         tracked and at ``active_elevation`` or higher in ``active_fraction`` of its frames
@@ -53,13 +54,17 @@ class RecogniserConfig:
         fastest real mime of the tuning subjects (MSR Action3D a09_s02_e01, 5.10 m/s,
         ``python -m evaluation.real_mimes``); ``rejection_threshold``: a window counts
         only if the learnt probability that it is a mime of its leading behaviour is at least
-        this (chosen on the operating curve of the tuning data).
+        this; None (the default) takes the threshold chosen with the fitted rejection on the
+        operating curve of the tuning data (:attr:`recogniser.rejection.MimeRejection.
+        threshold`).
     Decision (:mod:`recogniser.voting`: the one confidence and dwell mechanism; the service
     adds none of its own)
         ``votes`` recent hops combined with Hanning weights; ``enter_threshold`` weighted
         vote to become current and ``exit_threshold`` to stop being it (hysteresis);
         ``dwell`` seconds a new leader must lead first, ``behaviour_dwell`` per-behaviour
-        overrides.
+        overrides; ``hold_after_stroke`` seconds more that a still behaviour (hover) must
+        lead right after another behaviour was decided, before the hand has left the
+        gesture space (people hold the end of a stroke; :mod:`recogniser.streaming`).
     """
 
     length: int = 32
@@ -70,8 +75,8 @@ class RecogniserConfig:
     human_scale_floor: float = HUMAN_SCALE_FLOOR
     robot_scale_floor: float = ROBOT_SCALE_FLOOR
     origin: str = "start"
-    align_circles: bool = True
-    circle_turns: float = 1.0
+    level_planar: bool = True
+    planar_turns: float = 1.0
     newest_stroke: bool = True
     candidates: tuple[str, ...] = HANDS
     active_elevation: float = -0.6
@@ -84,12 +89,13 @@ class RecogniserConfig:
     min_coverage: float = 0.8
     max_gap: float = 0.5
     max_speed: float = 6.1
-    rejection_threshold: float = REJECTION_THRESHOLD
+    rejection_threshold: float | None = None
     votes: int = 7
     enter_threshold: float = 0.6
     exit_threshold: float = 0.4
     dwell: float = 0.3
     behaviour_dwell: tuple[tuple[str, float], ...] = (("hover", 1.0),)
+    hold_after_stroke: float = 1.0
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -125,15 +131,19 @@ def _check(c: RecogniserConfig) -> None:
         value = getattr(c, name)
         low = 2 if name == "length" else 1
         need(isinstance(value, int) and value >= low, name, f"must be an integer >= {low}")
-    for name in ("human_scale_floor", "robot_scale_floor", "hop", "max_speed", "circle_turns"):
+    for name in ("human_scale_floor", "robot_scale_floor", "hop", "max_speed", "planar_turns"):
         need(finite(name) > 0, name, "must be a positive number")
     for name in ("min_coverage", "active_fraction", "other_raised_fraction"):
         need(0 < finite(name) <= 1, name, "must be in (0, 1]")
-    for name in ("rejection_threshold", "enter_threshold", "exit_threshold"):
+    names = ["enter_threshold", "exit_threshold"]
+    if c.rejection_threshold is not None:
+        names.append("rejection_threshold")
+    for name in names:
         need(0 <= finite(name) <= 1, name, "must be in [0, 1]")
     need(c.exit_threshold <= c.enter_threshold, "exit_threshold", "must not exceed enter_threshold")
     need(finite("max_gap") > 0, "max_gap", "must be a positive number")
     need(finite("dwell") >= 0, "dwell", "must be a number >= 0")
+    need(finite("hold_after_stroke") >= 0, "hold_after_stroke", "must be a number >= 0")
     for name in ("active_elevation", "other_elevation"):
         need(-1 <= finite(name) <= 1, name, "must be in [-1, 1] (arm lengths from the shoulder)")
     need(c.origin in ("start", "mean"), "origin", "must be 'start' or 'mean'")

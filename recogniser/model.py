@@ -13,7 +13,7 @@ distance to the nearest flight of each behaviour).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from sklearn.pipeline import Pipeline
@@ -21,6 +21,8 @@ from sklearn.pipeline import Pipeline
 from . import kernel
 from .classifier import BiasCompensatedKNN, compensated_posterior
 from .features import StackedPCA
+from .flight_shape import FlightShape
+from .rejection import MimeRejection
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,13 @@ class BehaviourModel:
     log_prior : ndarray (C,)
     typical_distance : float
         Median leave-one-out nearest-neighbour distance within the library.
+    shapes : tuple of FlightShape
+        Per class, the shape of its flights (:mod:`recogniser.flight_shape`): which readings
+        of a window may lead to it.
+    rejection : MimeRejection or None
+        The learnt rejection of non-mimes fitted for this library (:mod:`recogniser.
+        rejection`), which the stream applies by default; None: every classified window is
+        kept (as when recording the windows a rejection is fitted on).
     """
 
     classes: tuple[str, ...]
@@ -61,13 +70,17 @@ class BehaviourModel:
     log_likelihood: np.ndarray | None
     log_prior: np.ndarray
     typical_distance: float
+    shapes: tuple[FlightShape, ...] = ()
+    rejection: MimeRejection | None = None
 
     @classmethod
     def from_pipeline(cls, pipeline: Pipeline) -> BehaviourModel:
         features: StackedPCA = pipeline.named_steps["features"]
         knn: BiasCompensatedKNN = pipeline.named_steps["knn"]
+        classes = tuple(str(c) for c in knn.classes_)
+        learnt = pipeline.named_steps["shapes"].shapes_ if "shapes" in pipeline.named_steps else {}
         return cls(
-            classes=tuple(str(c) for c in knn.classes_),
+            classes=classes,
             components=features.components_.copy(),
             centre=features.centre,
             training_features=knn.training_features_.copy(),
@@ -78,7 +91,16 @@ class BehaviourModel:
             ),
             log_prior=knn.log_prior_.copy(),
             typical_distance=float(np.median(knn.neighbour_distance_)),
+            shapes=tuple(learnt.get(c, FlightShape.OTHER) for c in classes),
         )
+
+    def with_rejection(self, rejection: MimeRejection | None) -> BehaviourModel:
+        """The same model with ``rejection`` as its learnt rejection."""
+        return replace(self, rejection=rejection)
+
+    def shaped(self, shape: FlightShape) -> frozenset[int]:
+        """The class indices whose flights have ``shape``."""
+        return frozenset(k for k, s in enumerate(self.shapes) if s is shape)
 
     @property
     def length(self) -> int:

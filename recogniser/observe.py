@@ -15,14 +15,17 @@ short stroke is seen whole by a short window, a long one mostly by a long window
    raised to ``other_elevation`` in ``other_raised_fraction`` of the frames, no gesture.
 3. **Path**: the hand's body-frame path resampled evenly (every 0.05 s); faster than
    ``max_speed`` over 0.1 s is no mime (``TOO_FAST``: throws, swats).
-4. **Three hypotheses, one classifier**: the path as it is (resampled to ``length`` by time,
-   normalised: start point removed, divided by its extent but not below the floor); for the
-   circle only, the path levelled (:func:`recogniser.normalise.level_plane`) and cut to its
-   newest ``circle_turns`` turns (:func:`~recogniser.normalise.newest_turns`), kept only if
-   the circle leads it; for the summon only, the newest stroke of a to-and-fro motion
-   (:func:`~recogniser.normalise.newest_stroke`: beckoning), kept only if the summon leads
-   it. Each is projected on the library's temporal modes and voted by the bias-compensated
-   k-NN (:class:`recogniser.model.BehaviourModel`).
+4. **Three readings, one classifier**: the path as it is (resampled to ``length`` by time,
+   normalised: start point removed, divided by its extent but not below the floor); the
+   path levelled into the plane it moves in (:func:`recogniser.normalise.level_plane`) and
+   cut to its newest ``planar_turns`` turns (:func:`~recogniser.normalise.newest_turns`),
+   kept only if a *planar* behaviour leads it (a figure may be drawn in any plane, and
+   again and again); the newest stroke of a to-and-fro motion
+   (:func:`~recogniser.normalise.newest_stroke`), kept only if a *stroke* behaviour leads it
+   (a stroke may be repeated: beckoning, a hand pumped upwards). Which behaviours are planar
+   or strokes is learnt from their flights (:mod:`recogniser.flight_shape`), never listed
+   by name. Each reading is projected on the library's temporal modes and voted by the
+   bias-compensated k-NN (:class:`recogniser.model.BehaviourModel`).
 5. **Learnt rejection** (:mod:`recogniser.rejection`): each candidate's probability of being
    a mime of its leader, from :mod:`recogniser.window_features`.
 
@@ -42,12 +45,13 @@ import numpy as np
 
 from .body_frame import FALLBACKS, SHOULDERS, BodyFrame, Hand, Offsets, body_frame
 from .config import RecogniserConfig
+from .flight_shape import FlightShape
 from .isolation import differential_entropy
 from .model import BehaviourModel
 from .normalise import level_plane, newest_stroke, newest_turns, normalise_path
 from .rejection import MimeRejection
 from .resample import GapError, resample
-from .types import CIRCLE, SUMMON, Reason
+from .types import Reason
 from .window_features import SAMPLE_DT, describe, pace
 
 _FURTHEST = (
@@ -63,11 +67,12 @@ _FURTHEST = (
 
 
 class Hypothesis(IntEnum):
-    """How a window's path was read: as it is, as a circle (levelled, newest turn), or as the
-    newest stroke of a to-and-fro motion (a beckoning summon)."""
+    """How a window's path was read: as it is, levelled into its plane and cut to its newest
+    turn (for planar behaviours), or as the newest stroke of a to-and-fro motion (for
+    stroke behaviours)."""
 
     AS_IS = 0
-    CIRCLE = 1
+    LEVELLED = 1
     STROKE = 2
 
 
@@ -128,9 +133,17 @@ class WindowObserver:
         self.model, self.config, self.rejection = model, config, rejection
         self.joint_names = tuple(joint_names)
         self.offsets = Offsets()
-        self._circle = model.classes.index(CIRCLE) if CIRCLE in model.classes else None
-        self._summon = model.classes.index(SUMMON) if SUMMON in model.classes else None
+        self._planar = model.shaped(FlightShape.PLANAR)
+        self._strokes = model.shaped(FlightShape.STROKE)
         self._scales = tuple(sorted(config.windows))
+
+    @property
+    def threshold(self) -> float:
+        """The rejection threshold in force: the config's, else the rejection's own (0
+        without a rejection: every window's probability is then 1)."""
+        if self.config.rejection_threshold is not None:
+            return self.config.rejection_threshold
+        return self.rejection.threshold if self.rejection is not None else 0.0
 
     def reset(self) -> None:
         """Forget this person's measured body offsets (after a tracking gap)."""
@@ -164,7 +177,7 @@ class WindowObserver:
                 continue
             reason = self._classify(t, body, now, scale, candidates)
             reasons.append(reason)
-        return select(candidates, reasons, self.config.rejection_threshold, self._scales[-1])
+        return select(candidates, reasons, self.threshold, self._scales[-1])
 
     def _hand(self, body: BodyFrame) -> tuple[Hand | None, Reason]:
         c = self.config
@@ -216,22 +229,22 @@ class WindowObserver:
         other = others[0].elevation if others else np.full(len(t), np.nan)
         head = np.linalg.norm(hand.path - body.head, axis=1) / body.arm
         level, spread = level_plane(path)
-        cut, turns = newest_turns(level, c.circle_turns)
+        cut, turns = newest_turns(level, c.planar_turns)
         stroke, reversals = newest_stroke(path, scale / (n - 1))
-        # (hypothesis, path, the one leader it is kept for: None = any)
-        hypotheses: list[tuple[Hypothesis, np.ndarray, int | None]] = [
+        # (reading, path, the leaders it is kept for: None = any)
+        hypotheses: list[tuple[Hypothesis, np.ndarray, frozenset[int] | None]] = [
             (Hypothesis.AS_IS, _evenly(path, c.length), None)
         ]
-        if c.align_circles and self._circle is not None:
-            hypotheses.append((Hypothesis.CIRCLE, _evenly(cut, c.length), self._circle))
-        if c.newest_stroke and reversals >= 2 and self._summon is not None:
-            hypotheses.append((Hypothesis.STROKE, _evenly(stroke, c.length), self._summon))
+        if c.level_planar and self._planar:
+            hypotheses.append((Hypothesis.LEVELLED, _evenly(cut, c.length), self._planar))
+        if c.newest_stroke and reversals >= 2 and self._strokes:
+            hypotheses.append((Hypothesis.STROKE, _evenly(stroke, c.length), self._strokes))
         for hypothesis, resampled, only in hypotheses:
             normalised = normalise_path(resampled, c.human_scale_floor, c.origin)
             scores = model.score(normalised[None])
             posterior = scores.posterior[0]
             leader = int(np.argmax(posterior))
-            if only is not None and leader != only:
+            if only is not None and leader not in only:
                 continue
             novelty = scores.nearest[0] / model.typical_distance
             features = describe(

@@ -16,6 +16,7 @@ from sklearn.pipeline import Pipeline
 from .classifier import BiasCompensatedKNN
 from .config import RecogniserConfig
 from .features import StackedPCA
+from .flight_shape import LibraryShapes
 from .joints import VEHICLE
 from .normalise import normalise_path, rotate_about_vertical
 from .resample import resample
@@ -72,9 +73,12 @@ def prepare_gesture(track: JointTrack, config: RecogniserConfig) -> np.ndarray:
 
 
 def make_classifier(config: RecogniserConfig) -> Pipeline:
-    """Proposed-stacking PCA + bias-compensated KNN, as one scikit-learn pipeline."""
+    """Proposed-stacking PCA + bias-compensated KNN, as one scikit-learn pipeline; its first
+    step records each behaviour's flight shape (:mod:`recogniser.flight_shape`), which the
+    stream's front end reads."""
     return Pipeline(
         [
+            ("shapes", LibraryShapes()),
             ("features", StackedPCA(n_modes=config.n_modes, centre=config.centre)),
             (
                 "knn",

@@ -22,17 +22,25 @@ The trees are stored as arrays in a complete binary layout (internal nodes ``0..
 children of ``i`` at ``2i + 1`` (``<=`` threshold) and ``2i + 2``; leaves ``7..14``), an early
 leaf padded with ``+inf`` thresholds, so evaluating every tree of a batch is three numpy
 steps. Features are compared in float32, as scikit-learn's trees compare them, so the arrays
-give the fitted model's probabilities exactly (a test pins it). The parameters are kept in
-:mod:`recogniser.rejection_parameters` (written by the fitting command, not by hand): the
-service needs none of the data they were learnt from. A behaviour that the model has no trees
-for (a library may add one) is never rejected here: probability 1 (the service never flies a
-behaviour it does not know, ``service.safety``).
+give the fitted model's probabilities exactly (a test pins it).
+
+The fitted model is **data**, not source: ``recogniser/data/rejection.json``, written by the
+fitting command, never by hand, and read at the edges (:mod:`contract.fitted`; the core does
+no I/O). :meth:`MimeRejection.as_dict` is its content: the format version, the feature names
+it was fitted on, the threshold chosen for it, the command that wrote it, a summary of the
+fit, and a few *probes* (windows' features and the probabilities the fit gave them) that
+:meth:`MimeRejection.from_dict` checks, so a file that does not reproduce its own fit is
+refused. A file fitted on other features than the code computes is refused with an error that
+names the command to refit (never a silent "no rejection"). The service needs none of the
+data it was learnt from.
+A behaviour that the model has no trees for (a library may add one) is never rejected here:
+probability 1 (the service never flies a behaviour it does not know, ``service.safety``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -41,6 +49,9 @@ from .window_features import FEATURES
 DEPTH = 3
 INTERNAL = 2**DEPTH - 1
 LEAVES = 2**DEPTH
+FORMAT = 2
+"""Version of the parameters file's layout (:meth:`MimeRejection.as_dict`)."""
+REFIT = "python -m evaluation.fit_rejection --write"
 
 
 @dataclass(frozen=True)
@@ -96,13 +107,24 @@ class MimeRejection:
 
     features: tuple[str, ...]
     trees: Mapping[str, Trees]
+    threshold: float = 0.5
+    """The rejection threshold chosen for these trees on the tuning data."""
+    command: str = ""
+    """The command that fitted them."""
+    summary: Mapping = field(default_factory=dict)
+    """What the fit saw and chose (windows per group, the chosen point of the curve)."""
 
     def __post_init__(self) -> None:
         if tuple(self.features) != FEATURES:
+            missing = sorted(set(FEATURES) - set(self.features))
+            extra = sorted(set(self.features) - set(FEATURES))
             raise ValueError(
                 "the rejection model was fitted on other window features than "
-                "recogniser.window_features computes; refit it (python -m evaluation.fit_rejection)"
+                f"recogniser.window_features computes (missing {missing}, extra {extra}, or "
+                f"another order); refit it: {REFIT}"
             )
+        if not 0.0 <= self.threshold <= 1.0:
+            raise ValueError(f"the rejection threshold must be in [0, 1], got {self.threshold}")
 
     @property
     def behaviours(self) -> tuple[str, ...]:
@@ -120,8 +142,25 @@ class MimeRejection:
         """``P(mime)`` of one window's features ``(F,)`` led by ``behaviour``."""
         return float(self.probabilities(features, behaviour)[0])
 
-    def as_dict(self) -> dict:
+    def as_dict(self, probes: np.ndarray | None = None, probe_leaders=()) -> dict:
+        """The parameters file's content; ``probes`` (windows' features) and their leaders
+        are stored with the probabilities these trees give them, for :func:`load` to check."""
+        checks = []
+        if probes is not None:
+            for features, leader in zip(np.atleast_2d(probes), probe_leaders, strict=True):
+                checks.append(
+                    {
+                        "behaviour": str(leader),
+                        "features": [_short(float(v)) for v in features],
+                        "probability": self.probability(features, str(leader)),
+                    }
+                )
         return {
+            "format": FORMAT,
+            "command": self.command,
+            "threshold": self.threshold,
+            "summary": dict(self.summary),
+            "probes": checks,
             "features": list(self.features),
             "behaviours": {
                 b: {
@@ -136,16 +175,37 @@ class MimeRejection:
 
     @classmethod
     def from_dict(cls, parameters: Mapping) -> MimeRejection:
+        if parameters.get("format") != FORMAT:
+            raise ValueError(
+                f"rejection parameters of format {parameters.get('format')!r}, this code reads "
+                f"format {FORMAT}; refit them: {REFIT}"
+            )
         trees = {
             b: Trees(
                 np.array(p["feature"]),
-                np.array(p["threshold"], float),
+                np.array([[np.inf if v is None else v for v in r] for r in p["threshold"]], float),
                 np.array(p["leaf"], float),
                 float(p["eta"]),
             )
             for b, p in parameters["behaviours"].items()
         }
-        return cls(tuple(parameters["features"]), trees)
+        rejection = cls(
+            tuple(parameters["features"]),
+            trees,
+            float(parameters["threshold"]),
+            str(parameters.get("command", "")),
+            dict(parameters.get("summary", {})),
+        )
+        for probe in parameters.get("probes", ()):
+            got = rejection.probability(np.array(probe["features"]), probe["behaviour"])
+            if abs(got - probe["probability"]) > 1e-6:
+                behaviour, fitted = probe["behaviour"], probe["probability"]
+                raise ValueError(
+                    "the rejection parameters do not reproduce their own fit (a "
+                    f"{behaviour} probe gives {got:.6f}, the fit gave {fitted:.6f}); "
+                    f"refit: {REFIT}"
+                )
+        return rejection
 
     @classmethod
     def fit(
@@ -196,6 +256,12 @@ class MimeRejection:
             trees[behaviour] = _export(model, eta)
         return cls(FEATURES, trees)
 
+    def with_threshold(self, threshold: float, command: str = "", summary=None) -> MimeRejection:
+        """The same trees with the threshold chosen for them and how they were fitted."""
+        return MimeRejection(
+            self.features, self.trees, threshold, command, dict(summary or self.summary)
+        )
+
 
 def _export(model, eta: float) -> Trees:
     """The fitted regression trees of a binary GradientBoostingClassifier, in the complete
@@ -230,17 +296,8 @@ def _place(tree, feature, threshold, leaf, node: int, slot: int, depth: int) -> 
     _place(tree, feature, threshold, leaf, tree.children_right[node], 2 * slot + 2, depth + 1)
 
 
-def _short(value: float) -> float:
-    """A float as kept in the parameters file: +inf as is, else 9 significant digits (the
-    thresholds are float32 midpoints; 9 digits round-trip a float32)."""
-    return float(value) if not np.isfinite(value) else float(f"{value:.9g}")
-
-
-def default_rejection() -> MimeRejection | None:
-    """The fitted model shipped with pantomime (:mod:`recogniser.rejection_parameters`), or
-    None if none has been fitted for the current features."""
-    from .rejection_parameters import PARAMETERS
-
-    if not PARAMETERS or tuple(PARAMETERS.get("features", ())) != FEATURES:
-        return None
-    return MimeRejection.from_dict(PARAMETERS)
+def _short(value: float) -> float | None:
+    """A float as kept in the parameters file: 9 significant digits (the thresholds are
+    float32 midpoints; 9 digits round-trip a float32); +inf (a padded split that sends
+    everything left) as null, which JSON can hold."""
+    return None if value == np.inf else float(f"{value:.9g}")

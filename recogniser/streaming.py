@@ -13,7 +13,13 @@ Model (seed 3.5 and our additions, see ``docs/method-choices.md``):
    behaviour (:class:`recogniser.voting.HanningVote`). This is the one confidence and dwell
    mechanism between a person and the drone: the service acts on the behaviours decided
    here and adds no threshold or hold of its own.
-4. **Nothing is carried across a tracking gap**: a frame arriving more than ``max_gap``
+4. **A hold after a stroke is part of it**: people hold the hand still at the end of a
+   stroke (the pull of a summon, the top of a take-off) before lowering it. Until the hand
+   has left the gesture space (a window at rest, hand lost, or a gap) after a behaviour was
+   decided, a behaviour whose flights are still (:mod:`recogniser.flight_shape`: hover)
+   must lead ``hold_after_stroke`` seconds longer before it is decided: a summon's end hold
+   must not become a hover that stops the summon, while a hand held on is one.
+5. **Nothing is carried across a tracking gap**: a frame arriving more than ``max_gap``
    seconds after the previous one empties the buffer and resets the vote (its history and
    its dwell clock), so the stream decides again from frames after the gap only. A decision
    that was current before the gap ends there (the first decision after it says so).
@@ -28,13 +34,18 @@ from collections.abc import Sequence
 import numpy as np
 
 from .config import RecogniserConfig
+from .flight_shape import FlightShape
 from .model import BehaviourModel
 from .observe import Observation, WindowObserver, stream_joints
-from .rejection import MimeRejection, default_rejection
-from .types import NO_GESTURE, Decision, StreamStats
+from .rejection import MimeRejection
+from .types import NO_GESTURE, Decision, Reason, StreamStats
 from .voting import HanningVote
 
 _DEFAULT = object()
+_HAND_LEFT = frozenset(
+    {Reason.ARMS_AT_REST, Reason.HAND_LOST, Reason.TRACKING_LOST, Reason.WARMING_UP}
+)
+"""Reasons that say the miming hand has left the gesture space (the stroke is over)."""
 
 
 class DecisionMaker:
@@ -50,8 +61,9 @@ class DecisionMaker:
     max_rate : float
         Highest frame rate expected (Hz); sizes the ring buffer.
     rejection : MimeRejection or None, optional
-        The learnt rejection of non-mimes; default the fitted one shipped with pantomime
-        (:func:`recogniser.rejection.default_rejection`); None keeps every classified window.
+        The learnt rejection of non-mimes; default the model's own
+        (:attr:`recogniser.model.BehaviourModel.rejection`); None keeps every classified
+        window.
     """
 
     def __init__(
@@ -68,7 +80,7 @@ class DecisionMaker:
         self.joint_names = tuple(n for n in stream_joints(config) if n in joint_names)
         self._take = np.array([list(joint_names).index(n) for n in self.joint_names], dtype=int)
         if rejection is _DEFAULT:
-            rejection = default_rejection()
+            rejection = model.rejection
         self.observer = WindowObserver(model, config, rejection, self.joint_names)  # type: ignore[arg-type]
         self._capacity = int(np.ceil(config.window * max_rate)) + 2
         # Doubled buffers: each frame is written twice, so the newest frames are always one
@@ -91,6 +103,10 @@ class DecisionMaker:
         )
         self._no_gesture = np.zeros(len(self.labels))
         self._no_gesture[-1] = 1.0
+        still = sorted(model.shaped(FlightShape.STILL))
+        self._hold_dwell = np.zeros(len(self.labels))
+        self._hold_dwell[still] = config.hold_after_stroke
+        self._after_stroke = False  # a behaviour was decided and the hand has not left since
         self.last_observation: Observation | None = None
         self.stats = StreamStats()
 
@@ -130,6 +146,7 @@ class DecisionMaker:
     def _forget(self) -> None:
         """A tracking gap: drop every frame and vote before it."""
         self._ended_by_gap = self.vote.current != NO_GESTURE
+        self._after_stroke = False
         self._count = 0
         self._next_window = -np.inf
         self.vote.reset()
@@ -159,7 +176,11 @@ class DecisionMaker:
             joint: str | None = observation.best.joint
         else:
             vector, joint = self._no_gesture, None
-        vote = self.vote.update(now, vector)
+        if observation.reason in _HAND_LEFT:
+            self._after_stroke = False
+        vote = self.vote.update(now, vector, self._hold_dwell if self._after_stroke else None)
+        if vote.changed and vote.current != NO_GESTURE:
+            self._after_stroke = self._hold_dwell[self.labels.index(vote.current)] == 0
         changed = vote.changed or self._ended_by_gap
         self._ended_by_gap = False
         self.stats.decisions_changed += int(changed)

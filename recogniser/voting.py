@@ -114,8 +114,11 @@ class HanningVote:
         self._current = self._rest
         self._pending = None
 
-    def update(self, time: float, observation: np.ndarray) -> Vote:
-        """Add one observation (probabilities over :attr:`labels`) at ``time`` seconds."""
+    def update(
+        self, time: float, observation: np.ndarray, extra_dwell: np.ndarray | None = None
+    ) -> Vote:
+        """Add one observation (probabilities over :attr:`labels`) at ``time`` seconds;
+        ``extra_dwell`` (per label, seconds) lengthens the dwells for this update."""
         self._history.append(np.asarray(observation, dtype=float))
         weights = self.weights[-len(self._history) :]
         weighted = weights @ np.asarray(self._history) / weights.sum()
@@ -126,7 +129,8 @@ class HanningVote:
         if leader != self._current and weighted[leader] >= self.enter_threshold:
             if self._pending != leader:
                 self._pending, self._pending_since = leader, time
-            if time - self._pending_since >= self.dwell[leader] - _EPS:
+            dwell = self.dwell[leader] + (0.0 if extra_dwell is None else extra_dwell[leader])
+            if time - self._pending_since >= dwell - _EPS:
                 self._current, self._pending = leader, None
         else:
             self._pending = None

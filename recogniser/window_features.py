@@ -17,8 +17,9 @@ size matters, so that a model learnt from real everyday motion can:
   axis and the share of velocity energy above 2 Hz (waves, scratching, beckoning);
 * **where**: elevation, reach and outward position of the hand (mean, extremes), how high
   the other hand is, how close the hand comes to the head;
-* **circle geometry**: turns about the centre once the plane is levelled, planarity and
-  roundness of the spread.
+* **figure geometry**: turns about the centre once the plane is levelled, planarity and
+  roundness of the spread, and how much of the path's turning happens at corners (a circle
+  turns evenly; a tick, a triangle or a square turns at a few sharp corners).
 
 Every feature is finite: logs are taken of values clipped away from zero.
 """
@@ -31,8 +32,8 @@ import numpy as np
 
 FEATURES: tuple[str, ...] = (
     "scale",
-    "circle_hypothesis",
-    "stroke_hypothesis",
+    "levelled_reading",
+    "stroke_reading",
     "confidence",
     "margin",
     "log_novelty",
@@ -57,6 +58,7 @@ FEATURES: tuple[str, ...] = (
     "turns",
     "planarity",
     "roundness",
+    "corner_share",
 )
 """The feature names, in the order :func:`describe` returns them."""
 
@@ -111,6 +113,47 @@ def pace(path: np.ndarray, dt: float = SAMPLE_DT) -> Pace:
     return Pace(float(step.max()), float(step.mean()), reversals, high)
 
 
+CORNER_FRACTION = 0.2
+"""The sharpest share of a path's samples whose turning :func:`corner_share` counts."""
+
+
+def corner_share(path: np.ndarray, dt: float = SAMPLE_DT) -> float:
+    """The share of a path's turning (radians of heading change, where it moves) done in its
+    sharpest :data:`CORNER_FRACTION` of samples: about 0.2 for a circle, towards 1 for a
+    path of straight strokes joined at a few corners (the three-sample smoothing spreads each
+    corner over about three samples); 0 for a path that hardly turns or moves.
+
+    Examples
+    --------
+    >>> s = np.linspace(0, 2 * np.pi, 41)
+    >>> round(corner_share(0.2 * np.column_stack([np.cos(s), np.sin(s), 0 * s])), 2)
+    0.19
+    >>> a = np.linspace(0, 1, 15)
+    >>> tick = np.concatenate([np.column_stack([0.1 * a, -0.1 * a, 0 * a]),
+    ...                        np.column_stack([0.1 + 0.2 * a, 0.3 * a - 0.1, 0 * a])])
+    >>> round(corner_share(tick), 2)
+    1.0
+    """
+    points = np.asarray(path, float)
+    if len(points) < 5:
+        return 0.0
+    kernel = np.ones(3) / 3.0
+    smooth = np.column_stack([np.convolve(points[:, k], kernel, mode="valid") for k in range(3)])
+    velocity = np.diff(smooth, axis=0) / dt
+    speed = np.linalg.norm(velocity, axis=1)
+    moving = speed > max(0.05, 0.2 * float(speed.max()))
+    velocity, speed = velocity[moving], speed[moving]
+    if len(velocity) < 3:
+        return 0.0
+    cosine = np.einsum("ij,ij->i", velocity[1:], velocity[:-1]) / (speed[1:] * speed[:-1])
+    turning = np.arccos(np.clip(cosine, -1.0, 1.0))
+    total = float(turning.sum())
+    if total < 0.5:  # radians: a straight stroke's noise, not a figure
+        return 0.0
+    sharpest = max(1, round(CORNER_FRACTION * len(turning)))
+    return float(np.sort(turning)[-sharpest:].sum() / total)
+
+
 def describe(
     *,
     path: np.ndarray,
@@ -140,8 +183,8 @@ def describe(
     scale : float
         The window's length (s).
     hypothesis : int
-        How the path was read (:class:`recogniser.observe.Hypothesis`: 0 as it is, 1 the
-        circle hypothesis, 2 the newest stroke).
+        How the path was read (:class:`recogniser.observe.Hypothesis`: 0 as it is, 1
+        levelled into its plane, 2 the newest stroke).
     posterior, novelty : arrays (C,)
         Posterior over the library's behaviours, and the distance to each behaviour's
         nearest flight in typical library neighbour distances.
@@ -196,5 +239,6 @@ def describe(
         abs(turns),
         float(np.log(max(spread[0], _TINY**2) / max(spread[1], _TINY**2))),
         float(spread[1] / max(spread[2], _TINY**2)),
+        corner_share(path),
     ]
     return np.asarray(values, dtype=float)

@@ -8,8 +8,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from contract.fitted import shipped_rejection
 from recogniser.model import BehaviourModel
 from recogniser.pipeline import RecogniserConfig, fit_library
+from recogniser.rejection import MimeRejection
 from recogniser.synthetic_flights import synthetic_behaviours
 from recogniser.track import JointTrack
 
@@ -36,9 +38,19 @@ def load_library(
     return library
 
 
+_SHIPPED = object()
+
+
 def train(
-    spec: str = SYNTHETIC, config: RecogniserConfig | None = None, seed: int = 0
+    spec: str = SYNTHETIC,
+    config: RecogniserConfig | None = None,
+    seed: int = 0,
+    rejection: MimeRejection | object | None = _SHIPPED,
 ) -> tuple[BehaviourModel, RecogniserConfig]:
-    """Fit the recogniser on a library and return the stream's lean model with its config."""
+    """Fit the recogniser on a library and return the stream's lean model, with its learnt
+    rejection (default the shipped one, :func:`contract.fitted.shipped_rejection`; None for
+    none), and its config."""
     pipeline, config = fit_library(load_library(spec, seed=seed), config)
-    return BehaviourModel.from_pipeline(pipeline), config
+    if rejection is _SHIPPED:
+        rejection = shipped_rejection()
+    return BehaviourModel.from_pipeline(pipeline).with_rejection(rejection), config  # type: ignore[arg-type]

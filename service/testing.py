@@ -36,6 +36,7 @@ def service_in_thread(**settings_values) -> Iterator[tuple[Any, str]]:
     """The service (a small synthetic library, REST on a free port, Zenoh listening on
     loopback, ``settings_values`` on top) on an event loop of its own thread; yields the
     running service and its URL, and stops it on exit."""
+    from contract.fitted import shipped_rejection
     from recogniser.model import BehaviourModel
     from recogniser.pipeline import fit_library
     from recogniser.synthetic_flights import synthetic_behaviours
@@ -44,7 +45,7 @@ def service_in_thread(**settings_values) -> Iterator[tuple[Any, str]]:
     from .settings import ServiceSettings
 
     pipeline, config = fit_library(synthetic_behaviours(40, random_state=0))
-    model = BehaviourModel.from_pipeline(pipeline)
+    model = BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection())
     ready, stop = threading.Event(), threading.Event()
     result: dict = {}
 

@@ -7,13 +7,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from contract.fitted import shipped_rejection
 from evaluation import cases, people
 from evaluation.cases import Case
 from evaluation.service_path import run_service
 from evaluation.truth import MimeTruth, NonMimeSpan
 from evaluation.windows import Hop, label_candidates, record, replay
 from recogniser.observe import Candidate, Hypothesis
-from recogniser.rejection import default_rejection
 from recogniser.types import Reason
 from service.library import train
 
@@ -39,7 +39,7 @@ def test_a_replay_commands_what_the_live_service_commands(trained, recorded, thr
         config = replace(config, rejection_threshold=threshold)
     for recording in recorded:
         live = run_service(recording.case.track, model, config)
-        again = replay(recording, model, config, default_rejection())
+        again = replay(recording, model, config, shipped_rejection())
         assert again.emissions == live.emissions
         assert [d.behaviour for d in again.decisions] == [d.behaviour for d in live.decisions]
 

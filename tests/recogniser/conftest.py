@@ -2,6 +2,7 @@
 
 import pytest
 
+from contract.fitted import shipped_rejection
 from recogniser.model import BehaviourModel
 from recogniser.pipeline import RecogniserConfig, fit_library
 from recogniser.synthetic_flights import synthetic_behaviours
@@ -20,4 +21,4 @@ def fitted(library):
 
 @pytest.fixture(scope="session")
 def model(fitted):
-    return BehaviourModel.from_pipeline(fitted[0])
+    return BehaviourModel.from_pipeline(fitted[0]).with_rejection(shipped_rejection())

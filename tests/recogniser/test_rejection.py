@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from sklearn.ensemble import GradientBoostingClassifier
 
-from recogniser.rejection import MimeRejection, Trees, default_rejection
+from recogniser.rejection import FORMAT, MimeRejection, Trees
 from recogniser.window_features import FEATURES
 
 
@@ -29,7 +29,7 @@ def test_the_stored_trees_are_the_fitted_ensemble():
     expected = reference.predict_proba(X)[:, 1]
     np.testing.assert_allclose(rejection.probabilities(X, "hover"), expected, atol=1e-12)
     # and through the parameters file's format (9 significant digits)
-    stored = MimeRejection.from_dict(rejection.as_dict())
+    stored = MimeRejection.from_dict(rejection.as_dict(X[:3], ["hover"] * 3))
     np.testing.assert_allclose(stored.probabilities(X, "hover"), expected, atol=1e-7)
     assert stored.probability(X[0], "hover") == pytest.approx(expected[0], abs=1e-7)
 
@@ -55,7 +55,17 @@ def test_bad_parameters_are_refused():
         Trees(**tree, eta=0.0)
 
 
-def test_the_shipped_model_covers_the_five_behaviours():
-    rejection = default_rejection()
-    assert rejection is not None, "recogniser/rejection_parameters.py holds no fitted model"
-    assert set(rejection.behaviours) == {"take_off", "land", "hover", "summon", "circle"}
+def test_parameters_that_do_not_match_the_code_are_refused_with_the_command_to_refit():
+    X, y = _data(300)
+    parameters = MimeRejection.fit(X, ["hover"] * len(y), y, n_trees=5).as_dict(X[:2], ["hover"] * 2)
+    renamed = {**parameters, "features": [*parameters["features"][:-1], "an old feature"]}
+    with pytest.raises(ValueError, match="evaluation.fit_rejection"):
+        MimeRejection.from_dict(renamed)
+    with pytest.raises(ValueError, match="format"):
+        MimeRejection.from_dict({**parameters, "format": FORMAT - 1})
+    # a probe the trees no longer reproduce: the file is not the fit it says it is
+    probe = {**parameters["probes"][0], "probability": parameters["probes"][0]["probability"] / 2}
+    with pytest.raises(ValueError, match="reproduce"):
+        MimeRejection.from_dict({**parameters, "probes": [probe]})
+    with pytest.raises(ValueError, match="threshold"):
+        MimeRejection.from_dict({**parameters, "threshold": 1.5})

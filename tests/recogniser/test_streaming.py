@@ -149,14 +149,13 @@ def test_a_fast_swipe_is_not_a_mime(model, fitted):
 
 
 def test_a_brief_still_raised_hand_is_not_yet_hover(model, fitted):
-    # The hand pauses raised for 1.2 s (less than the shortest window + hover dwell): no
-    # hover yet.
+    # The hand pauses raised for 0.5 s (less than the shortest window): no hover. (Held
+    # 0.8 s it is one: test_a_mime_as_people_make_it_is_recognised.)
     config = fitted[1]
-    assert dict(config.behaviour_dwell)["hover"] > config.dwell
-    assert 1.2 < min(config.windows) + dict(config.behaviour_dwell)["hover"]
+    assert 0.5 < min(config.windows)
     track, _ = scripted_session(behaviours=(), idle=(8.0, 8.0), random_state=10)
     t = track.times - track.times[0]
-    raised = (t > 3.0) & (t < 4.2)
+    raised = (t > 3.0) & (t < 3.5)
     path = np.where(raised[:, None], [-0.15, 0.25, 0.3], [-0.22, -0.28, 0.05])
     stream = DecisionMaker(model, config, track.joint_names)
     decisions = _decide_all(stream, track.times, _with_hand_path(track, "hand_right", path))
@@ -261,6 +260,21 @@ def _line(a, b):
 
 
 REST = np.array([-0.22, -0.28, 0.05])
+CHEST = np.array([-0.15, 0.2, 0.3])
+
+
+def _held(point, tremor=0.002):
+    """A hand held at ``point`` with a few millimetres of tremor (8 Hz)."""
+    point = np.asarray(point, float)
+    return lambda s: point + tremor * np.sin(2 * np.pi * 8.0 * s)[:, None] * [1.0, 0.7, 0.4]
+
+
+def _turn(centre, radius, turns=1.0):
+    """``turns`` of a circle facing the camera about ``centre``, from its bottom."""
+    centre = np.asarray(centre, float)
+    return lambda s: centre + radius * np.column_stack(
+        [np.sin(2 * np.pi * turns * s), -np.cos(2 * np.pi * turns * s), 0 * s]
+    )
 
 
 @pytest.mark.parametrize(
@@ -273,7 +287,39 @@ REST = np.array([-0.22, -0.28, 0.05])
                 (0.8, _line([-0.15, -0.02, 0.3], [-0.15, 0.3, 0.3])),
                 (0.5, _line([-0.15, 0.3, 0.3], REST)),
             ],
-            id="a 0.8 s take-off with no holds",
+            id="a 0.8 s take-off with no holds, from torso height",
+        ),
+        pytest.param(
+            "land",
+            [
+                (0.5, _line(REST, [-0.15, 0.3, 0.3])),
+                (0.8, _line([-0.15, 0.3, 0.3], [-0.15, 0.0, 0.3])),
+                (0.5, _line([-0.15, 0.0, 0.3], REST)),
+            ],
+            id="a 0.8 s land ending at torso height",
+        ),
+        pytest.param(
+            "hover",
+            [(0.5, _line(REST, CHEST)), (0.8, _held(CHEST)), (0.5, _line(CHEST, REST))],
+            id="a hand held still for 0.8 s",
+        ),
+        pytest.param(
+            "summon",
+            [
+                (0.5, _line(REST, [-0.15, 0.2, 0.5])),
+                (0.8, _line([-0.15, 0.2, 0.5], [-0.15, 0.2, 0.25])),
+                (0.5, _line([-0.15, 0.2, 0.25], REST)),
+            ],
+            id="a single 25 cm pull towards the body",
+        ),
+        pytest.param(
+            "circle",
+            [
+                (0.5, _line(REST, CHEST - [0, 0.05, 0])),
+                (1.0, _turn(CHEST, 0.05)),
+                (0.5, _line(CHEST - [0, 0.05, 0], REST)),
+            ],
+            id="one turn of a 10 cm circle in 1 s",
         ),
         pytest.param(
             "circle",

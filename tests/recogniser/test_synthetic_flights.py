@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from contract.fitted import shipped_rejection
 from recogniser.joints import JOINTS, VEHICLE
 from recogniser.model import BehaviourModel
 from recogniser.pipeline import RecogniserConfig, fit_library
@@ -56,7 +57,7 @@ def test_adding_a_behaviour_is_data_not_code():
     # An oscillation needs more temporal modes than the seed's m = 2 to stand apart from a
     # hover whose drift is also small on average: a setting, not code.
     pipeline, config = fit_library(library, RecogniserConfig(n_modes=4))
-    model = BehaviourModel.from_pipeline(pipeline)
+    model = BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection())
     assert "bob" in model.classes
     # A person bobs their raised hand up and down twice: no human example was ever shown.
     track, _ = scripted_session(behaviours=("hover",), random_state=3)

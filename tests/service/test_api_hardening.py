@@ -9,6 +9,7 @@ import pytest
 
 pytest.importorskip("zenoh")
 
+from contract.fitted import shipped_rejection
 from recogniser.model import BehaviourModel
 from recogniser.pipeline import fit_library
 from recogniser.synthetic_flights import synthetic_behaviours
@@ -24,7 +25,10 @@ GOOD = {"Authorization": f"Bearer {TOKEN}"}
 @pytest.fixture(scope="module")
 def model():
     pipeline, config = fit_library(synthetic_behaviours(40, random_state=0))
-    return {"model": BehaviourModel.from_pipeline(pipeline), "config": config}
+    return {
+        "model": BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection()),
+        "config": config,
+    }
 
 
 def _settings() -> ServiceSettings:

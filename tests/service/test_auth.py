@@ -18,6 +18,7 @@ import pytest
 zenoh = pytest.importorskip("zenoh")
 
 from contract import keys  # noqa: E402
+from contract.fitted import shipped_rejection  # noqa: E402
 from contract.payload import encode_frame  # noqa: E402
 from contract.session import Credentials, make_config  # noqa: E402
 from recogniser.model import BehaviourModel  # noqa: E402
@@ -33,7 +34,10 @@ PASSWORDS = {"pantomime": "service-secret", "cam": "tracker-secret", "op": "oper
 @pytest.fixture(scope="module")
 def model():
     pipeline, config = fit_library(synthetic_behaviours(40, random_state=0))
-    return {"model": BehaviourModel.from_pipeline(pipeline), "config": config}
+    return {
+        "model": BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection()),
+        "config": config,
+    }
 
 
 @pytest.fixture

@@ -15,6 +15,7 @@ zenoh = pytest.importorskip("zenoh")
 pytest.importorskip("mavsdk")
 
 from contract import keys  # noqa: E402
+from contract.fitted import shipped_rejection  # noqa: E402
 from contract.session import make_config  # noqa: E402
 from recogniser.model import BehaviourModel  # noqa: E402
 from recogniser.pipeline import fit_library  # noqa: E402
@@ -38,7 +39,7 @@ def _publish_real_time(endpoint: str, user: str, track) -> None:
 
 def test_a_mimed_take_off_flies_the_vehicle_and_the_gates_hold(tmp_path):
     pipeline, config = fit_library(synthetic_behaviours(60, random_state=0))
-    model = BehaviourModel.from_pipeline(pipeline)
+    model = BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection())
     endpoint = loopback_endpoint()
     take_off, _ = scripted_session(("take_off",), idle=(1.0, 1.5), random_state=2)
     land, _ = scripted_session(("land",), idle=(1.0, 1.5), random_state=3)

@@ -8,6 +8,7 @@ import threading
 import numpy as np
 import pytest
 
+from contract.fitted import shipped_rejection
 from contract.payload import decision_to_dict, encode_frame
 from recogniser.joints import JOINTS
 from recogniser.model import BehaviourModel
@@ -20,7 +21,7 @@ from tracker.scripted_mime import scripted_session
 @pytest.fixture(scope="module")
 def model():
     pipeline, config = fit_library(synthetic_behaviours(40, random_state=0))
-    return BehaviourModel.from_pipeline(pipeline), config
+    return BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection()), config
 
 
 def still(t: float, user_ned=None) -> bytes:

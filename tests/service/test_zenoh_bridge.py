@@ -9,6 +9,7 @@ import pytest
 zenoh = pytest.importorskip("zenoh")
 
 from contract import keys  # noqa: E402
+from contract.fitted import shipped_rejection  # noqa: E402
 from contract.payload import encode_frame  # noqa: E402
 from contract.session import make_config  # noqa: E402
 from recogniser.model import BehaviourModel  # noqa: E402
@@ -24,7 +25,7 @@ from tracker.scripted_mime import scripted_session  # noqa: E402
 @pytest.fixture(scope="module")
 def model():
     pipeline, config = fit_library(synthetic_behaviours(60, random_state=0))
-    return BehaviourModel.from_pipeline(pipeline), config
+    return BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection()), config
 
 
 def test_published_joints_become_published_and_queryable_behaviours(model):

@@ -90,11 +90,12 @@ zenoh = pytest.importorskip("zenoh")
 
 @pytest.fixture(scope="module")
 def model():
+    from contract.fitted import shipped_rejection
     from recogniser.model import BehaviourModel
     from recogniser.pipeline import fit_library
 
     pipeline, config = fit_library(synthetic_behaviours(60, random_state=0))
-    return BehaviourModel.from_pipeline(pipeline), config
+    return BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection()), config
 
 
 def test_published_recordings_reach_the_service_and_are_recognised(model) -> None:

@@ -60,6 +60,7 @@ def test_blazepose_places_a_webcam_signer_about_a_metre_away_and_loses_a_blank(
 
 
 def test_blazepose_frames_reach_the_service_over_zenoh(asl_clip) -> None:
+    from contract.fitted import shipped_rejection
     from contract.session import make_config
     from recogniser.model import BehaviourModel
     from recogniser.pipeline import fit_library
@@ -70,7 +71,9 @@ def test_blazepose_frames_reach_the_service_over_zenoh(asl_clip) -> None:
     from tracker.track_cmd import TrackSettings, track
 
     pipeline, config = fit_library(synthetic_behaviours(20, random_state=0))
-    hub = StreamHub(BehaviourModel.from_pipeline(pipeline), config)
+    hub = StreamHub(
+        BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection()), config
+    )
     path, _ = asl_clip("hungry")
     endpoint = loopback_endpoint()
     settings = TrackSettings(

@@ -23,12 +23,13 @@ zenoh = pytest.importorskip("zenoh")
 
 @pytest.fixture(scope="module")
 def model():
+    from contract.fitted import shipped_rejection
     from recogniser.model import BehaviourModel
     from recogniser.pipeline import fit_library
     from recogniser.synthetic_flights import synthetic_behaviours
 
     pipeline, config = fit_library(synthetic_behaviours(30, random_state=0))
-    return BehaviourModel.from_pipeline(pipeline), config
+    return BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection()), config
 
 
 def test_tracked_frames_reach_the_service_with_user_ned_and_are_saved_and_viewed(
