@@ -244,17 +244,27 @@ class _Director:
             "frame_rate": self.tracker.rate,
         }
 
-    def pad_to(self, seconds: float) -> None:
-        """Everyday acts until the script is ``seconds`` long, the last one cut there (a
-        script already that long is left as it is)."""
+    def pad_to(self, seconds: float, cut: bool = False) -> None:
+        """Everyday acts until the script is ``seconds`` long, the last one cut there. A
+        script already that long is left as it is, unless ``cut``."""
         padded = False
         while self.timeline.now < seconds:
             self.everyday()
             padded = True
-        if padded and self.timeline.now > seconds:
-            self.timeline.truncate(seconds)
-            last = self.acts[-1]
-            self.acts[-1] = Act(last.label, False, last.start, self.origin + self.timeline.now)
+        if (padded or cut) and self.timeline.now > seconds:
+            self.cut(seconds)
+
+    def cut(self, seconds: float) -> None:
+        """End the script at ``seconds``: later acts go, the act across the cut is trimmed."""
+        self.timeline.truncate(seconds)
+        end = self.origin + self.timeline.now
+        kept = [a for a in self.acts if a.start < end]
+        if any(a.mime and a.end > end for a in kept):
+            raise ValueError("cannot cut a session inside a mime")
+        last = kept[-1]
+        if not last.mime:  # a mime that ends right at the cut stays whole
+            kept[-1] = Act(last.label, False, last.start, end)
+        self.acts = kept
 
     # -- the result ---------------------------------------------------------------------
 
@@ -307,7 +317,7 @@ def build_everyday(seed: int, seconds: float = 60.0) -> Built:
         raise ValueError(f"seconds must be positive, got {seconds!r}")
     director = _Director(seed, "everyday")
     director.opening()
-    director.pad_to(seconds)
+    director.pad_to(seconds, cut=True)
     return director.finish()
 
 

@@ -14,9 +14,10 @@ Ranges
   +-30 degrees (people face the drone, not always the lens);
 * pitch aims the camera at a point between the person's torso and neck joints, +-5 degrees,
   kept within -25..+20 degrees; roll -4..+4 degrees;
-* horizontal half field of view 28-37 degrees, 4:3 or 16:9 image; the person is moved back
-  until 0.45 m below the torso and 0.85 m above it fit in the view (a raised hand and the
-  head are seen at the start; an arm stretched overhead may still leave the image).
+* horizontal half field of view 28-37 degrees, 4:3 or 16:9 image; the person steps back
+  (the camera re-aiming) until 0.45 m below the torso and 0.85 m above it fit in the view
+  (a raised hand and the head are seen; an arm stretched overhead may still leave the
+  image); 1.2 % of people end up 3.5-4.7 m away.
 """
 
 from __future__ import annotations
@@ -113,16 +114,16 @@ def draw_scene(rng: np.random.Generator, person: Person) -> tuple[Camera, Spot]:
     torso_height = person.hip_height + person.torso_above_hip
     distance = float(rng.uniform(1.3, 3.5))
     aim = torso_height + rng.uniform(0.0, 1.0) * person.neck_above_torso
-    pitch = float(
-        np.clip(
-            np.arctan2(aim - height, distance) + np.radians(rng.uniform(-5, 5)),
-            np.radians(-25.0),
-            np.radians(20.0),
-        )
-    )
-    # Step back until the body from below the torso to a raised hand fits in the image.
+    jitter = np.radians(rng.uniform(-5, 5))
     low, high = torso_height - 0.45 * person.scale, torso_height + 0.85 * person.scale
     while True:
+        # aim at the body from here; step back until the body from below the torso to a
+        # raised hand fits in the image (a camera high above a child must stand further off)
+        pitch = float(
+            np.clip(
+                np.arctan2(aim - height, distance) + jitter, np.radians(-25.0), np.radians(20.0)
+            )
+        )
         rays = np.arctan2(np.array([low, high]) - height, distance) - pitch
         if np.all(np.abs(rays) <= 0.95 * half_fov_y) or distance > 6.0:
             break

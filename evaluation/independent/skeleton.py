@@ -12,7 +12,7 @@ Model
   pole pointing down, out to the arm's side (by the person's ``elbow_out``) and a little
   back, the way relaxed elbows hang. A raised hand lifts its shoulder by up to 3 cm.
 * The person's own small motions, added to the script (not tracker noise): postural sway
-  of the whole body (smooth wandering, :func:`wander`: standard deviation 4-15 mm, time
+  of the whole body (smooth wandering, :func:`wander`: standard deviation 3-10 mm, time
   constant 1-4 s), a wandering heading (1-2 degrees, 2 s), breathing (2-4 mm of the
   shoulders, neck and head at 0.2-0.33 Hz), and per hand a slow drift (1-3 mm, 0.3-0.8 s)
   plus physiological tremor (0.1-0.4 mm at 8-12 Hz).
@@ -101,7 +101,7 @@ def render(person: Person, channels: dict[str, np.ndarray], rng: np.random.Gener
     t = np.arange(n) * dt
     lean, nod = channels["lean"], channels["nod"]
 
-    sway = wander(rng, n, rng.uniform(0.004, 0.015), rng.uniform(1.0, 4.0), dt, 2)
+    sway = wander(rng, n, rng.uniform(0.003, 0.010), rng.uniform(1.0, 4.0), dt, 2)
     yaw = channels["yaw"] + wander(rng, n, np.radians(rng.uniform(1, 2)), 2.0, dt)[:, 0]
     breath = rng.uniform(0.002, 0.004) * np.sin(
         2 * np.pi * rng.uniform(0.2, 0.33) * t + rng.uniform(0, 6.3)

@@ -350,6 +350,11 @@ def test_strokes_start_and_end_where_the_motion_does(mimes):
         assert speed(m.start) < 0.45 * peak + 0.02, m.behaviour
         assert speed(m.end) < 0.45 * peak + 0.02, m.behaviour
         assert peak > 0.05, "the stroke moves"
+        # and it is where the drawn stroke begins and ends (sway moves the body a little)
+        for name, t in (("start", m.start), ("end", m.end)):
+            if f"{name}_camera" in m.detail:
+                gap = np.linalg.norm(at(ideal, m.hand, t) - np.array(m.detail[f"{name}_camera"]))
+                assert gap < 0.04, (m.behaviour, name, gap)
 
 
 # -- shapes, everyday motion, traces ------------------------------------------------------
@@ -393,6 +398,11 @@ def test_everyday_sessions_have_no_mime():
         assert session.mimes == ()
         assert session.track.duration == pytest.approx(40.0, abs=0.5)
         assert {s.label for s in session.non_mimes} <= set(ACTS) | {"idle", "walk_in"}
+    short = [everyday_session(seed, 2.0) for seed in range(8)]
+    assert any(s.non_mimes[0].label == "walk_in" for s in short), "some open by walking in"
+    for session in short:
+        assert session.track.duration == pytest.approx(2.0, abs=0.2)
+        assert session.non_mimes[-1].end == pytest.approx(session.non_mimes[0].start + 2.0)
     with pytest.raises(ValueError):
         everyday_session(0, 0.0)
 
