@@ -23,7 +23,8 @@ from evaluation.independent import (
 from evaluation.independent.airshapes import SHAPES, draw_shape
 from evaluation.independent.compose import Built, build_mimes, build_shapes, build_traces
 from evaluation.independent.everyday import ACTS
-from evaluation.independent.mimes import BEHAVIOURS, circle, plane_basis
+from evaluation.independent.mimes import BEHAVIOURS, circle
+from evaluation.independent.paths import by_arclength, is_closed_circle, winding
 from evaluation.independent.person import RIGHT, draw_person
 from evaluation.independent.sensor import JOINT_SETS
 from recogniser.joints import JOINTS
@@ -94,43 +95,6 @@ def during(track: JointTrack, joint: str, start: float, end: float) -> np.ndarra
 
 def path_length(points: np.ndarray) -> float:
     return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
-
-
-def winding(points: np.ndarray, centre: np.ndarray, normal: np.ndarray) -> float:
-    """Signed turns of ``points`` about ``centre``, counter-clockwise about ``normal``."""
-    e1, e2 = plane_basis(np.asarray(normal) / np.linalg.norm(normal))
-    rel = points - centre
-    angle = np.unwrap(np.arctan2(rel @ e2, rel @ e1))
-    return float((angle[-1] - angle[0]) / (2 * np.pi))
-
-
-def by_arclength(points: np.ndarray, n: int = 60) -> np.ndarray:
-    steps = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
-    grid = np.linspace(0.0, steps[-1], n)
-    return np.stack([np.interp(grid, steps, points[:, i]) for i in range(3)], -1)
-
-
-def is_closed_circle(points: np.ndarray) -> bool:
-    """A path that winds at least 0.8 turns about its middle at a nearly even radius, its
-    turning spread along it (not bunched at corners)."""
-    resampled = by_arclength(points, 72)
-    middle = resampled.mean(axis=0)
-    _, _, axes = np.linalg.svd(resampled - middle)
-    flat = (resampled - middle) @ axes[:2].T
-    # the best circle through the points (x^2 + y^2 + D x + E y + F = 0, least squares)
-    design = np.column_stack([flat, np.ones(len(flat))])
-    d, e, _ = np.linalg.lstsq(design, -np.sum(flat**2, axis=1), rcond=None)[0]
-    flat = flat + np.array([d, e]) / 2
-    radius = np.linalg.norm(flat, axis=1)
-    angle = np.unwrap(np.arctan2(flat[:, 1], flat[:, 0]))
-    turns = abs(angle[-1] - angle[0]) / (2 * np.pi)
-    spread = (np.percentile(radius, 95) - np.percentile(radius, 5)) / np.median(radius)
-    chords = flat[2:] - flat[:-2]
-    heading = np.unwrap(np.arctan2(chords[:, 1], chords[:, 0]))
-    turning = np.abs(np.diff(heading))
-    top = np.sort(turning)[::-1][: len(turning) // 4]
-    bunched = top.sum() / turning.sum()
-    return bool(turns >= 0.8 and spread < 0.35 and bunched < 0.5)
 
 
 def mimes_of(builds: list[Built], behaviour: str):
