@@ -14,6 +14,7 @@ import sys
 # name -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "recognise": ("cli.recognise", "print the behaviour recognised over time in recordings"),
+    "enrol": ("cli.enrol", "optional: add a person's own takes of each behaviour, for them only"),
     "demo": ("cli.demo", "run the embedded demo (scripted mime -> recogniser -> ...)"),
     "live": ("cli.live", "the whole product with a webcam: sim, service and camera tracker"),
     "sim": ("sim.cli", "run simulated MAVLink quadrotors, or record their behaviours"),

@@ -23,13 +23,19 @@ Model (one flight -> one stroke; every rule reads the flight's shape,
    0.35 of its extent of its start) is drawn 1.3-2.2 times round.
 5. **Size**: the person's miniature of the drone's world, ``k`` metres of hand a metre of
    flight, ``k`` log-uniform in 0.05-0.2, with the figure's largest extent kept within
-   0.08 m (for flights above the robot's 1 m scale floor; a hovering flight stays as small
-   as ``k`` makes it) and 0.25-0.6 m (scaled by height / 1.75 m).
+   0.06 m and 0.25-0.9 m (scaled by height / 1.75 m). A *still* flight (below the robot's
+   1 m scale floor: the drone's drift in the wind, not a motion it means) is held, not
+   traced: its path at the ratio of the two scale floors (0.15 m of hand for the robot's
+   1 m, so it stays as still to the classifier as the flight is), times 0.1-1 (people hold
+   more or less steadily).
 6. **Timing**: the flight's own timing (its idle margins and speed profile) squeezed into a
    stroke of 0.5-3.0 s (repeated strokes 0.3-0.9 s each, figure turns 0.6-2.0 s each), on a
    monotone time warp ``u ** p``, ``p`` in 0.7-1.4.
-7. **Place**: the figure's centre in front of the miming shoulder, in arm lengths ``A``:
-   0.45 below to 0.75 above the shoulder, 0.35-0.85 forward, 0.3 inwards to 0.5 outwards;
+7. **Place**: where people mime is a person's habit that no flight shows, so the figure's
+   centre is drawn uniformly over the space a raised hand reaches in front of the miming
+   shoulder, in arm lengths ``A``: 0.55 below to 0.8 above the shoulder, 0.15-0.9 forward,
+   0.4 inwards to 0.7 outwards (the learnt rejection then learns where mimes are *not* from
+   everyday motion alone);
    a figure that leaves the sphere of 0.95 ``A`` about the shoulder is moved towards the
    shoulder until it fits, and what still sticks out is pulled in (the arm stops there).
 8. **Hand**: tremor of 1-4 mm at 5-11 Hz on top.
@@ -51,7 +57,7 @@ import numpy as np
 
 from recogniser.flight_shape import FlightShape, shape_of
 from recogniser.joints import VEHICLE
-from recogniser.normalise import ROBOT_SCALE_FLOOR
+from recogniser.normalise import HUMAN_SCALE_FLOOR, ROBOT_SCALE_FLOOR
 from recogniser.track import JointTrack
 
 from . import everyday
@@ -69,16 +75,18 @@ TILT = np.radians(15.0)
 REPEATED = 0.4
 SCALE = (0.05, 0.2)
 """Metres of hand a metre of flight (log-uniform)."""
-SMALLEST = 0.08
-LARGEST = (0.25, 0.6)
+SMALLEST = 0.06
+LARGEST = (0.25, 0.9)
+STILL_SCALE = HUMAN_SCALE_FLOOR / ROBOT_SCALE_FLOOR
+STEADINESS = (0.1, 1.0)
 STROKE_SECONDS = (0.5, 3.0)
 REPEAT_SECONDS = (0.3, 0.9)
 TURN_SECONDS = (0.6, 2.0)
 CLOSED = 0.35
 """A planar figure is closed if it ends within this share of its extent of its start."""
-ELEVATION = (-0.45, 0.75)
-REACH = (0.35, 0.85)
-OUTWARD = (-0.3, 0.5)
+ELEVATION = (-0.55, 0.8)
+REACH = (0.15, 0.9)
+OUTWARD = (-0.4, 0.7)
 
 
 def flight_shapes(library: Sequence[JointTrack]) -> dict[int, FlightShape]:
@@ -99,7 +107,7 @@ def flight_stroke(
         plane, path = _into_plane(path, rng)
     else:
         path = _tipped(path, rng)
-    size, path = _sized(path, body, rng)
+    size, path = _sized(path, shape, body, rng)
     repeats, path, seconds = _timed(times, path, shape, rng)
     path = place_in_front(path, body, side, rng)
     path = path + tremor(len(path), rng.uniform(0.001, 0.004), rng)
@@ -256,8 +264,13 @@ def _tipped(path: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return centre + (path - centre) @ rotation_about(axis, rng.uniform(0.0, TILT)).T
 
 
-def _sized(path: np.ndarray, body: Body, rng: np.random.Generator) -> tuple[float, np.ndarray]:
+def _sized(
+    path: np.ndarray, shape: FlightShape, body: Body, rng: np.random.Generator
+) -> tuple[float, np.ndarray]:
     extent = max(float(np.ptp(path, axis=0).max()), 1e-6)
+    if shape is FlightShape.STILL:
+        k = STILL_SCALE * rng.uniform(*STEADINESS)
+        return k * extent, k * (path - path[0])
     k = float(np.exp(rng.uniform(*np.log(SCALE))))
     largest = rng.uniform(*LARGEST) * min(body.scale, 1.0)
     k = min(max(k, SMALLEST / max(extent, ROBOT_SCALE_FLOOR)), largest / extent)

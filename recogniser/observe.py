@@ -90,6 +90,9 @@ class Candidate:
     features: np.ndarray
     mime: float
     novelty: float = 0.0
+    reading: np.ndarray | None = None
+    """The normalised path ``(length, 3)`` that was classified, if the observer keeps them
+    (:attr:`WindowObserver.keep_readings`: enrolment does; recordings do not)."""
 
 
 @dataclass(frozen=True)
@@ -132,6 +135,7 @@ class WindowObserver:
     ):
         self.model, self.config, self.rejection = model, config, rejection
         self.joint_names = tuple(joint_names)
+        self.keep_readings = False
         self.offsets = Offsets()
         self._planar = model.shaped(FlightShape.PLANAR)
         self._strokes = model.shaped(FlightShape.STROKE)
@@ -277,6 +281,7 @@ class WindowObserver:
                     features,
                     mime,
                     float(novelty[leader]),
+                    normalised if self.keep_readings else None,
                 )
             )
         return Reason.NOT_A_MIME

@@ -35,7 +35,7 @@ from __future__ import annotations
 import threading
 import time as wallclock
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 from contract.keys import check_user
@@ -107,8 +107,11 @@ class StreamHub:
         The wall clock (monotonic seconds); tests pass their own.
     streams : callable, optional
         Makes a new user's :class:`DecisionMaker` (default: ``DecisionMaker(model, config,
-        JOINTS)`` with the shipped rejection); the evaluation passes its own to replay
+        JOINTS)`` with the model's rejection); the evaluation passes its own to replay
         recorded windows through this same path.
+    enrolled : mapping of str to BehaviourModel, optional
+        Per user who enrolled (:mod:`recogniser.enrolment`), the model with their own
+        examples; their streams use it.
     """
 
     def __init__(
@@ -120,6 +123,7 @@ class StreamHub:
         user_timeout_s: float = USER_TIMEOUT_S,
         clock: Callable[[], float] = wallclock.monotonic,
         streams: Callable[[], DecisionMaker] | None = None,
+        enrolled: Mapping[str, BehaviourModel] | None = None,
     ):
         if max_users < 1 or not max_lead_s > 0 or not user_timeout_s > 0:
             raise ValueError("max_users, max_lead_s and user_timeout_s must be positive")
@@ -130,6 +134,7 @@ class StreamHub:
         self.user_timeout_s = user_timeout_s
         self.clock = clock
         self._streams = streams or (lambda: DecisionMaker(model, config, JOINTS))
+        self._enrolled = dict(enrolled or {})
         self.metrics = HubMetrics()
         self._users: dict[str, UserState] = {}
         self._lock = threading.Lock()
@@ -202,7 +207,11 @@ class StreamHub:
                 self._forget(name)
             if len(self._users) >= self.max_users:
                 return None
-        state = UserState(self._streams(), last_accepted_wall=now)
+        if user in self._enrolled:  # the library with this user's own examples
+            stream = DecisionMaker(self._enrolled[user], self.config, JOINTS)
+        else:
+            stream = self._streams()
+        state = UserState(stream, last_accepted_wall=now)
         self._users[user] = state
         return state
 

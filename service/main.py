@@ -101,6 +101,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--zenoh-listen", action="append", help="e.g. tcp/127.0.0.1:7447")
     parser.add_argument("--zenoh-connect", action="append")
     parser.add_argument("--library", help="'synthetic' or a behaviour recording folder")
+    parser.add_argument("--enrolments", help="folder of users' enrolled takes (pantomime enrol)")
     parser.add_argument(
         "--log-level",
         default="INFO",
@@ -119,6 +120,7 @@ def run(args: argparse.Namespace) -> int:
             "zenoh_listen": args.zenoh_listen,
             "zenoh_connect": args.zenoh_connect,
             "library": args.library,
+            "enrolments": args.enrolments,
         }.items()
         if value is not None
     }

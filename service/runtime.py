@@ -64,6 +64,18 @@ QUEUE_SIZE = 1000  # events a listener may lag behind before it loses the oldest
 log = logging.getLogger(__name__)
 
 
+def enrolled(model: BehaviourModel, settings: ServiceSettings) -> dict[str, BehaviourModel]:
+    """Per enrolled user, ``model`` with their examples (``settings.enrolments``, optional)."""
+    if settings.enrolments is None:
+        return {}
+    from contract.enrolment import load_folder
+    from recogniser.enrolment import with_examples
+
+    models = {user: with_examples(model, e) for user, e in load_folder(settings.enrolments).items()}
+    log.info("enrolled users: %s", ", ".join(sorted(models)) or "none")
+    return models
+
+
 class Service:
     """One service instance; ``async with Service(settings) as service: ...``."""
 
@@ -76,7 +88,9 @@ class Service:
         self.settings = settings
         if model is None or config is None:
             model, config = train(settings.library, settings.recogniser)
-        self.hub = StreamHub(model, config, max_users=settings.max_users)
+        self.hub = StreamHub(
+            model, config, max_users=settings.max_users, enrolled=enrolled(model, settings)
+        )
         self.gate = SafetyGate(
             SafetySettings(
                 max_gap_s=config.max_gap,

@@ -86,6 +86,7 @@ class ServiceSettings(BaseSettings):
     zenoh_stop: list[str] | None = None  # None: every authenticated user may stop
     # Recogniser
     library: str = "synthetic"
+    enrolments: Path | None = None  # a folder of <user>.json (pantomime enrol), optional
     max_users: int = Field(16, ge=1)
     recogniser: RecogniserConfig = Field(default_factory=RecogniserConfig)
     # Drone (None: recognise only, fly nothing)
