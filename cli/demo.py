@@ -44,6 +44,9 @@ SUMMON_REACHED_M = 3.0  # the service stops 2 m short of the user; allow 1 m for
 PAUSE_S = (6.0, 8.0)  # rest between mimes (s)
 
 
+EXAMPLE = "pantomime demo --mimes take_off,hover,land"
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=1, help="seed of the scripted person")
     parser.add_argument("--library", default=SYNTHETIC)

@@ -10,6 +10,8 @@ from evaluation import reports
 from evaluation.gestures import PROTOCOLS, evaluate_command, output_name
 from recogniser.pipeline import RecogniserConfig
 
+EXAMPLE = "pantomime eval ../shared/data/MSRC12"
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("path", help="recording folder/file, or an importer's dataset file/folder")

@@ -14,10 +14,15 @@ control and turns gestures on from the console or REST with the printed token. `
 does both at start, for someone alone with a webcam and the simulator (the default); it
 refuses with an external ``--vehicle`` unless ``--fly-external`` is given too.
 
-The thesis backend needs its pose model (``pantomime track train``); ``live`` trains it
-once if it is missing (about 1.5 minutes here) unless ``--no-train``. Ctrl-C stops
-everything. The terminal shows tracking gained and lost, each change of behaviour, and
-each command sent to the drone.
+The tracker's backend is BlazePose where it is installed (``make install``); it is started
+before anything else, so a missing one is said first with the command that fixes it. The
+thesis backend (``--backend thesis``) needs its pose model (``pantomime track train``);
+``live`` trains it once if it is missing (about 1.5 minutes here) unless ``--no-train``.
+
+A replayed ``--video`` or ``--images`` ends, but the service and the console stay up (the
+drone may still be flying, the console still shows what happened) until Ctrl-C, or
+``--exit-at-end``. Ctrl-C stops everything. The terminal shows tracking gained and lost,
+each change of behaviour, and each command sent to the drone.
 """
 
 from __future__ import annotations
@@ -36,6 +41,9 @@ USER = "pilot"
 VIEW_HZ = 5.0  # annotated camera frames a second for the operator's console
 
 
+EXAMPLE = "pantomime live --camera 0 --fly"
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     add_tracking_options(parser, user=USER)
     parser.set_defaults(publish_view=VIEW_HZ)  # the console shows the camera by default
@@ -48,9 +56,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--frames", type=int, help="stop after this many camera frames")
     parser.add_argument("--speed", type=float, default=1.0, help="replay speed of --video")
+    parser.add_argument(
+        "--exit-at-end",
+        action="store_true",
+        help="stop everything when --video/--images ends (default: keep the service and "
+        "console up until Ctrl-C)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
+    sys.stdout.reconfigure(line_buffering=True)  # type: ignore[union-attr]  # lines as they happen, also into a pipe
     if args.fly and args.vehicle and not args.fly_external:
         print(
             "pantomime live: --fly with --vehicle flies a real autopilot by gestures from the "
@@ -60,12 +75,30 @@ def run(args: argparse.Namespace) -> int:
         return 2
     if args.camera is None and args.video is None and args.images is None:
         args.camera = 0
-    if args.backend == "thesis" and args.model is None and not _model_ready(args.no_train):
+    from tracker.camera.backends import BackendUnavailable, make_backend, resolve
+    from tracker.track_cmd import backend_options, tracking_settings
+
+    if (
+        resolve(args.backend) == "thesis"
+        and args.thesis_model is None
+        and not _model_ready(args.no_train)
+    ):
         return 2
     try:
-        return asyncio.run(_live(args))
+        settings = tracking_settings(args)
+        backend = make_backend(settings.backend, backend_options(settings))
+    except (BackendUnavailable, ValueError, OSError) as error:
+        print(f"pantomime live: {error}", file=sys.stderr)
+        return 2
+    if backend.note:
+        print(f"note: {backend.note}")
+    try:
+        return asyncio.run(_live(args, backend))
     except KeyboardInterrupt:
+        print("stopped")
         return 0
+    finally:
+        backend.backend.close()
 
 
 def _model_ready(no_train: bool) -> bool:
@@ -90,7 +123,7 @@ def _model_ready(no_train: bool) -> bool:
     return train_cmd.run(parser.parse_args([])) == 0
 
 
-async def _live(args: argparse.Namespace) -> int:
+async def _live(args: argparse.Namespace, backend) -> int:
     import httpx
 
     from service.main import serving
@@ -126,28 +159,44 @@ async def _live(args: argparse.Namespace) -> int:
             events = service.listen()
             done = threading.Event()
             tracker = threading.Thread(
-                target=_track, args=(args, endpoint, done), name="tracker", daemon=True
+                target=_track, args=(args, endpoint, done, backend), name="tracker", daemon=True
             )
             tracker.start()
-            await _print_events(events, done)
-            tracker.join(timeout=5)
-            metrics = service.metrics()
-            print(
-                f"service: {metrics['frames_in']} frames in ({metrics['frames_dropped']} dropped), "
-                f"{metrics['decisions']} decisions, {metrics['intents']} intents"
-            )
+            try:
+                await _print_events(events, done)
+                tracker.join(timeout=5)
+                _print_metrics(service)
+                if args.camera is None and not args.exit_at_end:
+                    print(
+                        f"the {'video' if args.video else 'images'} ended; the service and the "
+                        f"console ({url}/console/) stay up: Ctrl-C to stop"
+                    )
+                    await _print_events(events, threading.Event())  # until Ctrl-C
+            except asyncio.CancelledError:  # Ctrl-C while waiting
+                _print_metrics(service)
+                raise
     return 0
 
 
-def _track(args: argparse.Namespace, endpoint: str, done: threading.Event) -> None:
+def _print_metrics(service) -> None:
+    metrics = service.metrics()
+    print(
+        f"service: {metrics['frames_in']} frames in ({metrics['frames_dropped']} dropped), "
+        f"{metrics['decisions']} decisions, {metrics['intents']} intents",
+        flush=True,
+    )
+
+
+def _track(args: argparse.Namespace, endpoint: str, done: threading.Event, backend) -> None:
     """The tracker, in its own thread: publishes to the service's Zenoh endpoint."""
     from tracker.track_cmd import track, tracking_settings
 
     try:
         settings = tracking_settings(args, connect=(endpoint,))
-        summary = track(settings, on_frame=_tracking_lines(args.user))
+        summary = track(settings, on_frame=_tracking_lines(args.user), backend=backend)
         print(
-            f"tracker: {summary.frames} frames, {summary.fps:.1f} fps, {summary.note}".rstrip(", ")
+            f"tracker: {summary.frames} frames, {summary.fps:.1f} fps, {summary.note}".rstrip(", "),
+            flush=True,
         )
     except Exception as error:  # the tracker failing must not leave the service hanging
         print(f"tracker stopped: {error}", file=sys.stderr)

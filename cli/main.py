@@ -1,7 +1,9 @@
-"""The ``pantomime`` command: one entry point, each subcommand implemented where it belongs.
+"""The ``pantomime`` command line: one entry point, one module per subcommand.
 
-Each subcommand lives in its own module exposing ``configure(parser)`` and ``run(args) -> int``;
-it is imported only when invoked, so ``pantomime recognise`` never loads zenoh or mavsdk.
+Each subcommand lives in its own module exposing ``configure(parser)``, ``run(args) -> int``
+and ``EXAMPLE`` (the line its ``--help`` ends with); it is imported only when invoked, so
+``pantomime recognise`` never loads zenoh or mavsdk. ``--help`` shows every option's
+default (:mod:`contract.command_line`).
 """
 
 from __future__ import annotations
@@ -10,6 +12,13 @@ import argparse
 import importlib
 import signal
 import sys
+
+from contract.command_line import HelpFormatter, present
+
+SUMMARY = (
+    "pantomime: fly a drone by miming what it should do. Start with `pantomime demo` (no "
+    "camera needed), then `pantomime live --camera 0` (your webcam and a simulated drone)."
+)
 
 # name -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
@@ -28,7 +37,12 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = argparse.ArgumentParser(prog="pantomime", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="pantomime",
+        description=SUMMARY,
+        formatter_class=HelpFormatter,
+        epilog="`pantomime COMMAND --help` shows a command's options, defaults and an example.",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (_, summary) in SUBCOMMANDS.items():
         sub.add_parser(name, help=summary, add_help=False)
@@ -48,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     command = argparse.ArgumentParser(prog=f"pantomime {name}", description=summary)
     module.configure(command)
+    present(command, getattr(module, "EXAMPLE", None), getattr(module, "SUB_EXAMPLES", None))
     args = command.parse_args(argv[1:])
     return int(module.run(args) or 0)
 

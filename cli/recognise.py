@@ -15,6 +15,8 @@ from recogniser.track import RecordingError
 from recogniser.types import NO_GESTURE
 from service.library import SYNTHETIC, train
 
+EXAMPLE = "pantomime recognise ../shared/data/MSRC12/P1_1_1_p19.csv"
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("path", help="a recording folder, a recording CSV, or a dataset file")

@@ -9,6 +9,8 @@ from pathlib import Path
 from evaluation import reports
 from evaluation.reproduce import reproduce
 
+EXAMPLE = "pantomime reproduce"
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(

@@ -93,6 +93,9 @@ def describe(error: ValidationError) -> str:
     return "; ".join(problems)
 
 
+EXAMPLE = "pantomime serve --zenoh-listen tcp/127.0.0.1:7447 --port 8000"
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", help="TOML settings file (environment PANTOMIME_* overrides)")
     parser.add_argument("--host")

@@ -58,6 +58,9 @@ def _names(text: str | None) -> list[str]:
     return [n.strip() for n in (text or "").split(",") if n.strip()]
 
 
+EXAMPLE = "pantomime router --new-users pantomime,tracker --users-file users.txt"
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--listen", action="append", help="endpoint, e.g. tcp/0.0.0.0:7447 (default loopback)"

@@ -97,6 +97,13 @@ class _Suppressed:
         return argparse.SUPPRESS
 
 
+EXAMPLE = "pantomime sim --vehicles 2"
+SUB_EXAMPLES = {
+    "run": "pantomime sim run --vehicles 2 --wind 3,0",
+    "record": "pantomime sim record --out library/ --per-behaviour 20",
+}
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     """Add the ``run`` (default) and ``record`` subcommands to ``parser``."""
     _add_run_options(parser)  # flags without a subcommand mean "run"

@@ -43,6 +43,9 @@ def zenoh_credentials(args: argparse.Namespace):
     return credentials_for(args.zenoh_user, args.zenoh_password_file)
 
 
+EXAMPLE = "pantomime publish --scripted take_off,hover,land --connect tcp/127.0.0.1:7447"
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     source = parser.add_mutually_exclusive_group(required=True)
     source.add_argument("path", nargs="?", help="a recording folder, recording CSV or dataset file")

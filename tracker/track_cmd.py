@@ -53,7 +53,7 @@ class TrackSettings:
     camera: int | None = None
     video: str | None = None
     images: str | None = None
-    backend: str = "thesis"
+    backend: str = "auto"  # blazepose where installed, else thesis (tracker.camera.backends)
     user: str = "alice"
     connect: tuple[str, ...] = ()
     mode: str = "peer"
@@ -62,11 +62,14 @@ class TrackSettings:
     publish_view: float = 0.0  # annotated JPEGs a second on pantomime/<user>/view (0: none)
     camera_pose: CameraPose | None = None
     focal: float | None = None
-    model: str | None = None
+    fov: float | None = None  # degrees across the longer side (default: DEFAULT_FOV)
+    model: str = "full"  # BlazePose's landmark model: lite, full or heavy
+    thesis_model: str | None = None  # the thesis pose model file (None: the default path)
+    min_face: float | None = None  # smallest face (px) the thesis front end looks for
     speed: float = 1.0
     images_fps: float = 30.0
     max_frames: int | None = None
-    wait: float = 10.0
+    wait: float | None = None  # None: 10 s for a camera or a named --connect, else 0
     credentials: Credentials | None = None  # Zenoh user and password, if the service asks
 
 
@@ -85,10 +88,39 @@ class TrackSummary:
     view_frames: int = 0
     views_published: int = 0
     note: str = ""
+    backend: str = ""  # the backend that ran (``auto`` resolved)
 
     @property
     def fps(self) -> float:
         return self.frames / self.seconds if self.seconds > 0 else float("nan")
+
+
+WAIT_S = 10.0  # seconds to reach the router and a subscriber, when waiting makes sense
+
+
+def subscriber_wait(settings: TrackSettings, live: bool) -> float:
+    """Seconds to wait for the router and a subscriber before the first frame.
+
+    ``--wait`` if given; else 10 s for a live camera or when ``--connect`` names a service
+    (a replay into it is lossless only once it has subscribed, which takes milliseconds when
+    it is there), and 0 for a replay nobody was named for: it starts at once.
+    """
+    if settings.wait is not None:
+        return float(settings.wait)
+    return WAIT_S if live or settings.connect else 0.0
+
+
+def backend_options(settings: TrackSettings):
+    """The settings' :class:`~tracker.camera.backends.BackendOptions`."""
+    from .camera.backends import BackendOptions
+
+    return BackendOptions(
+        focal=settings.focal,
+        fov=settings.fov,
+        blazepose_model=settings.model,
+        thesis_model=settings.thesis_model,
+        min_face=settings.min_face,
+    )
 
 
 def open_source(settings: TrackSettings):
@@ -118,13 +150,22 @@ def track(
     session=None,
     on_frame: Callable | None = None,
     source=None,
+    say: Callable[[str], None] | None = None,
+    backend=None,
 ) -> TrackSummary:
     """Track the settings' source and publish every frame; return what happened.
 
     ``session``: an open Zenoh session to publish on (default: one opened from the
     settings; None and no endpoints still opens a peer session, as ``publish`` does).
     ``on_frame(tracked_frame)`` is called after each frame is published. ``source``
-    replaces the settings' (tests give a stand-in camera). Ctrl-C ends the run cleanly.
+    replaces the settings' (tests give a stand-in camera). ``say(line)`` is told what the
+    run waits for (the subscriber). ``backend``: a
+    :class:`~tracker.camera.backends.BackendChoice` already built (``live`` builds it before
+    the service starts); it is closed at the end. Ctrl-C ends the run cleanly.
+
+    Otherwise the backend is built first (:func:`~tracker.camera.backends.make_backend`): a missing
+    BlazePose environment or thesis model is a
+    :class:`~tracker.camera.backends.BackendUnavailable` before any source or session.
     """
     from contract import keys
     from contract.payload import encode_frame
@@ -132,7 +173,7 @@ def track(
     from .camera.backends import make_backend
     from .camera.overlay import OverlayWriter, draw_overlay, encode_view
     from .camera.pipeline import track_frame
-    from .publish import FramePacer, declare_joints_publisher, drain
+    from .publish import FramePacer, drain
 
     keys.check_user(settings.user)
     if not settings.speed >= 0:
@@ -140,21 +181,28 @@ def track(
     if not (settings.publish_view >= 0 and np.isfinite(settings.publish_view)):
         raise ValueError(f"--publish-view must be a rate >= 0, got {settings.publish_view}")
     _check_save(settings.save)
-    source = source if source is not None else open_source(settings)
-    choice = make_backend(settings.backend, settings.focal, settings.model)
-    backend, summary = choice.backend, TrackSummary(note=choice.note)
+    choice = backend or make_backend(settings.backend, backend_options(settings))
+    backend = choice.backend
+    summary = TrackSummary(note=choice.note, backend=_describe(backend))
+    try:
+        source = source if source is not None else open_source(settings)
+    except BaseException:
+        backend.close()
+        raise
+    wait = subscriber_wait(settings, source.live)
     own_session = session is None
     if own_session:
         try:
-            session = _open_session(settings)
+            session = _open_session(settings, wait)
         except BaseException:
             source.close()
+            backend.close()
             raise
     writer = OverlayWriter(settings.view, source.fps) if settings.view else None
     times: list[float] = []
     positions: list[np.ndarray] = []
     stage_s = dict.fromkeys(_STAGES, 0.0)
-    publisher = declare_joints_publisher(session, settings.user, settings.wait)
+    publisher = _joints_publisher(session, settings.user, wait, say)
     viewer = _declare_view_publisher(session, settings)
     next_view = 0.0  # monotonic time the next annotated frame may go out
     origin = 0.0 if source.live else time.monotonic()
@@ -223,6 +271,30 @@ def track(
     return summary
 
 
+def _describe(backend) -> str:
+    model = getattr(backend, "model", None)
+    return f"{backend.name} ({model})" if isinstance(model, str) else backend.name
+
+
+def _joints_publisher(session, user: str, wait: float, say: Callable[[str], None] | None):
+    """The joints publisher, after waiting (``wait`` s at most, said when it is more than a
+    moment) for a subscriber: Zenoh drops what is put before one is known."""
+    from contract import keys
+
+    from .publish import declare_joints_publisher, wait_for_subscriber
+
+    publisher = declare_joints_publisher(session, user, min(wait, 0.3))
+    if wait > 0.3 and not publisher.matching_status.matching:
+        if say is not None:
+            say(
+                f"waiting up to {wait:g} s for a subscriber (the service) on "
+                f"{keys.joints(user)}; --wait 0 starts at once"
+            )
+        if not wait_for_subscriber(publisher, wait - 0.3) and say is not None:
+            say("no subscriber yet: tracking anyway (frames nobody reads are lost)")
+    return publisher
+
+
 def _declare_view_publisher(session, settings: TrackSettings):
     """The publisher of annotated frames (``--publish-view``), or None. It drops a frame
     rather than wait on a congested link: the joints must never queue behind a picture."""
@@ -237,7 +309,7 @@ def _declare_view_publisher(session, settings: TrackSettings):
     )
 
 
-def _open_session(settings: TrackSettings):
+def _open_session(settings: TrackSettings, wait: float):
     """A Zenoh session (retrying ``wait`` seconds, as ``publish`` does); ConnectionError."""
     import zenoh
 
@@ -251,10 +323,10 @@ def _open_session(settings: TrackSettings):
             lambda: zenoh.open(
                 make_config(settings.mode, connect=connect, credentials=settings.credentials)
             ),
-            settings.wait,
+            wait,
         )
     except zenoh.ZError as error:
-        raise ConnectionError(f"no Zenoh session after {settings.wait:g} s: {error}") from None
+        raise ConnectionError(f"no Zenoh session after {wait:g} s: {error}") from None
 
 
 def _save(settings: TrackSettings, times, positions, backend: str) -> Path:
@@ -280,12 +352,44 @@ def _save(settings: TrackSettings, times, positions, backend: str) -> Path:
 
 def add_tracking_options(parser: argparse.ArgumentParser, user: str) -> None:
     """The options every command that runs the camera tracker takes (``track``, ``live``)."""
+    from .camera.backends import AUTO, BACKENDS
+    from .camera.blazepose import MODELS
+    from .camera.pipeline import DEFAULT_FOV
+
     source = parser.add_mutually_exclusive_group()
     source.add_argument("--camera", type=int, metavar="N", help="OpenCV camera index (live)")
     source.add_argument("--video", metavar="FILE", help="a video file (replayed losslessly)")
     source.add_argument("--images", metavar="FOLDER", help="a folder of images, in name order")
-    parser.add_argument("--backend", default="thesis", choices=("thesis", "flat", "blazepose"))
-    parser.add_argument("--model", help="the thesis pose model file (pantomime track train)")
+    parser.add_argument(
+        "--backend",
+        default=AUTO,
+        choices=(AUTO, *BACKENDS),
+        help="auto: blazepose (MediaPipe, installed by make install) where it is installed, "
+        "else thesis (the seed's method; needs `pantomime track train`)",
+    )
+    parser.add_argument(
+        "--model", default="full", choices=MODELS, help="BlazePose's landmark model"
+    )
+    parser.add_argument(
+        "--thesis-model",
+        metavar="FILE",
+        help="the thesis pose model file (default: the one `pantomime track train` wrote)",
+    )
+    parser.add_argument(
+        "--min-face",
+        type=float,
+        metavar="PX",
+        help="thesis backend: the smallest face (pixels) searched for (default 36 px; 12 "
+        "finds a face ~15 px high, a person 5 m from a 640x480 webcam, at 4x the search cost)",
+    )
+    parser.add_argument(
+        "--fov",
+        type=float,
+        default=round(DEFAULT_FOV, 1),
+        metavar="DEG",
+        help="the camera's field of view across the image's longer side (square pixels)",
+    )
+    parser.add_argument("--focal", type=float, metavar="PX", help="focal length (overrides --fov)")
     parser.add_argument("--user", default=user, help="user id the person is tracked as")
     parser.add_argument("--view", metavar="FILE", help="write an annotated video (.mp4, .avi)")
     parser.add_argument(
@@ -294,7 +398,7 @@ def add_tracking_options(parser: argparse.ArgumentParser, user: str) -> None:
         default=0.0,
         metavar="HZ",
         help="put the annotated frame on pantomime/<user>/view (JPEG) for the operator's "
-        "console, at most HZ a second (e.g. 5)",
+        "console, at most HZ a second (0: none)",
     )
     parser.add_argument(
         "--camera-pose",
@@ -318,11 +422,18 @@ def tracking_settings(args: argparse.Namespace, **rest) -> TrackSettings:
         view=args.view,
         publish_view=args.publish_view,
         camera_pose=CameraPose.parse(args.camera_pose) if args.camera_pose else None,
+        focal=args.focal,
+        fov=args.fov,
         model=args.model,
+        thesis_model=args.thesis_model,
+        min_face=args.min_face,
         speed=args.speed,
         max_frames=args.frames,
         **rest,
     )
+
+
+EXAMPLE = "pantomime track --video clip.mp4 --save out/session --view out/clip.mp4"
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -334,14 +445,17 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--connect", action="append", help="Zenoh endpoint, e.g. tcp/host:7447")
     parser.add_argument("--mode", default="peer", choices=("peer", "client"))
     parser.add_argument("--save", metavar="FOLDER", help="also write the joints as a recording")
-    parser.add_argument("--focal", type=float, help="focal length in pixels (default ~63° FOV)")
     parser.add_argument(
         "--speed", type=float, default=1.0, help="replay speed-up; 0 = as fast as possible"
     )
     parser.add_argument("--fps", type=float, default=30.0, help="frame rate of --images")
     parser.add_argument("--frames", type=int, help="stop after this many frames")
     parser.add_argument(
-        "--wait", type=float, default=10.0, help="seconds to reach --connect and a subscriber"
+        "--wait",
+        type=float,
+        metavar="S",
+        help=f"seconds to reach --connect and a subscriber (default: {WAIT_S:g} for a camera "
+        "or with --connect, else 0: a replay starts at once)",
     )
     from .cli import add_zenoh_arguments
 
@@ -354,7 +468,7 @@ def run(args: argparse.Namespace) -> int:
     if args.train_args:
         print(f"pantomime track: unexpected arguments {args.train_args}", file=sys.stderr)
         return 2
-    from .camera.blazepose import BlazePoseUnavailable
+    from .camera.backends import BackendUnavailable
     from .cli import zenoh_credentials
 
     try:
@@ -363,17 +477,20 @@ def run(args: argparse.Namespace) -> int:
             connect=tuple(args.connect or ()),
             mode=args.mode,
             save=args.save,
-            focal=args.focal,
             images_fps=args.fps,
             wait=args.wait,
             credentials=zenoh_credentials(args),
         )
-        summary = track(settings, on_frame=_progress(settings))
-    except (FileNotFoundError, ValueError, BlazePoseUnavailable, OSError) as error:
+        summary = track(settings, on_frame=_progress(settings), say=_say)
+    except (FileNotFoundError, ValueError, BackendUnavailable, OSError) as error:
         print(f"pantomime track: {error}", file=sys.stderr)
         return 2
     _report(settings, summary)
     return 0
+
+
+def _say(line: str) -> None:
+    print(line, flush=True)
 
 
 def _progress(settings: TrackSettings) -> Callable:
@@ -400,7 +517,8 @@ def _report(settings: TrackSettings, summary: TrackSummary) -> None:
         f"{k} {1000 * v / max(summary.frames, 1):.1f}" for k, v in summary.stage_s.items() if v
     )
     print(
-        f"{summary.frames} frames in {summary.seconds:.1f} s ({summary.fps:.1f} fps), person "
+        f"{summary.backend}: {summary.frames} frames in {summary.seconds:.1f} s "
+        f"({summary.fps:.1f} fps), person "
         f"tracked in {share:.0%}; {summary.published} published on {keys.joints(settings.user)}"
         f"; ms/frame: {stages}"
     )
@@ -419,8 +537,11 @@ def _train(argv: list[str]) -> int:
     except ModuleNotFoundError as error:
         print(f"pantomime track train: not available ({error})", file=sys.stderr)
         return 2
+    from contract.command_line import present
+
     parser = argparse.ArgumentParser(
         prog="pantomime track train", description="build the thesis pose model"
     )
     module.configure(parser)
+    present(parser, getattr(module, "EXAMPLE", None))
     return int(module.run(parser.parse_args(argv)) or 0)

@@ -13,7 +13,7 @@ def test_live_tracks_a_real_clip_into_the_service_and_flies_nothing_unasked(shar
     clip = shared_data / "video" / "intel_asl_gestures" / "again.mkv"
     done = subprocess.run(
         [sys.executable, "-m", "cli", "live", "--video", str(clip), "--backend", "flat",
-         "--speed", "0", "--port", "0"],
+         "--speed", "0", "--port", "0", "--exit-at-end"],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr[-2000:]
@@ -41,7 +41,39 @@ def test_live_refuses_to_fly_an_external_vehicle_by_gestures_unless_told():
 def test_live_without_a_pose_model_says_how_to_make_one(tmp_path, flag):
     env = {"PANTOMIME_CACHE": str(tmp_path), "PATH": "/usr/bin:/bin"}
     done = subprocess.run(
-        [sys.executable, "-m", "cli", "live", "--video", "x.mkv", flag],
+        [sys.executable, "-m", "cli", "live", "--video", "x.mkv", "--backend", "thesis", flag],
         capture_output=True, text=True, timeout=60, env=env,
     )  # fmt: skip
     assert done.returncode == 2 and "pantomime track train" in done.stdout
+
+
+def test_live_keeps_the_service_and_console_up_after_the_video_until_ctrl_c(shared_data):
+    import signal
+    import urllib.request
+
+    clip = shared_data / "video" / "intel_asl_gestures" / "again.mkv"
+    process = subprocess.Popen(
+        [sys.executable, "-u", "-m", "cli", "live", "--video", str(clip), "--backend", "flat",
+         "--speed", "0", "--port", "0"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        lines = []
+        assert process.stdout is not None
+        for line in process.stdout:
+            lines.append(line)
+            if "stay up: Ctrl-C to stop" in line:
+                break
+        out = "".join(lines)
+        assert "stay up" in out, out + process.stderr.read()  # type: ignore[union-attr]
+        url = re.search(r"operator's console: open (http://\S+/console/)", out)[1]  # type: ignore[index]
+        assert process.poll() is None  # still running after the video ended
+        with urllib.request.urlopen(url, timeout=10) as answer:
+            assert answer.status == 200  # the console still answers
+        process.send_signal(signal.SIGINT)
+        assert process.wait(timeout=30) == 0
+        assert "Traceback" not in process.stderr.read()  # type: ignore[union-attr]
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()

@@ -1,11 +1,19 @@
-"""The backends a user picks with ``--backend``: ``thesis`` (default), ``flat``, ``blazepose``.
+"""The backends a user picks with ``--backend``: ``blazepose`` (default where installed),
+``thesis``, ``flat``.
 
-* ``thesis``: the front end and the thesis's pose model. :mod:`tracker.thesis` provides it
-  as ``make_estimator(intrinsics, model=None) -> PoseEstimator`` (``model``: the file
-  ``pantomime track train`` wrote, None for its default). Until that package is installed,
-  ``thesis`` runs the flat stand-in and says so (:attr:`BackendChoice.note`).
-* ``flat``: the front end and :class:`~tracker.camera.flat_pose.FlatPoseEstimator`.
-* ``blazepose``: MediaPipe Pose in its own environment (:mod:`tracker.camera.blazepose`).
+* ``blazepose``: MediaPipe Pose in its own environment (:mod:`tracker.camera.blazepose`),
+  made by ``make install`` (or ``make blazepose``). It finds a person anywhere in the frame,
+  needs no dataset, and is the default wherever that environment exists.
+* ``thesis``: the seed's method: the image front end and the thesis's pose model
+  (:mod:`tracker.thesis`, ``make_estimator(intrinsics, model) -> PoseEstimator``). It
+  needs the pose model file that ``pantomime track train`` builds from MSRC-12.
+* ``flat``: the front end and :class:`~tracker.camera.flat_pose.FlatPoseEstimator` (a
+  fixed body model; the reference the thesis backend falls back to, saying so, when the
+  :mod:`tracker.thesis` package itself is missing).
+
+Everything a backend needs is checked when it is built (:func:`make_backend`: the
+BlazePose worker started, the thesis model loaded), so a missing piece is said before a
+source or a network session is opened, with the command that fixes it.
 """
 
 from __future__ import annotations
@@ -19,8 +27,13 @@ from .estimator import PoseEstimator
 from .flat_pose import FlatPoseEstimator
 from .pipeline import Backend, FrontEndBackend
 
-BACKENDS = ("thesis", "flat", "blazepose")
+BACKENDS = ("blazepose", "thesis", "flat")
+AUTO = "auto"  # blazepose where its environment is installed, else thesis
 THESIS_MODULE = "tracker.thesis"
+
+
+class BackendUnavailable(RuntimeError):
+    """A backend cannot run here; the message names the one command that fixes it."""
 
 
 @dataclass(frozen=True)
@@ -31,13 +44,51 @@ class BackendChoice:
     note: str = ""
 
 
+@dataclass(frozen=True)
+class BackendOptions:
+    """What the command line says about the camera and the models.
+
+    ``focal`` (pixels) or ``fov`` (degrees across the longer side) give the intrinsics
+    (:func:`~tracker.camera.pipeline.intrinsics_for`); ``blazepose_model`` is
+    lite, full or heavy; ``thesis_model`` the thesis pose model file (None: the default
+    path); ``min_face`` the smallest face (pixels) the thesis front end looks for.
+    """
+
+    focal: float | None = None
+    fov: float | None = None
+    blazepose_model: str = "full"
+    thesis_model: str | None = None
+    min_face: float | None = None
+
+
+def blazepose_installed() -> bool:
+    """Whether BlazePose's environment exists (``make install`` / ``make blazepose``)."""
+    from .blazepose import BlazePoseUnavailable, find_python
+
+    try:
+        find_python()
+    except BlazePoseUnavailable:
+        return False
+    return True
+
+
+def resolve(name: str) -> str:
+    """The backend ``name`` stands for: ``auto`` is blazepose where installed, else thesis."""
+    if name == AUTO:
+        return "blazepose" if blazepose_installed() else "thesis"
+    if name not in BACKENDS:
+        raise ValueError(f"unknown backend {name!r}; pick one of {', '.join(BACKENDS)}")
+    return name
+
+
 def estimator_factory(
     name: str, model: str | None = None
 ) -> tuple[Callable[[CameraIntrinsics], PoseEstimator], str]:
     """``make(intrinsics) -> PoseEstimator`` for ``thesis`` or ``flat``, and a note.
 
-    ``thesis`` falls back to the flat stand-in, with a note saying so, when
-    :mod:`tracker.thesis` (or its ``make_estimator``) is not installed.
+    The thesis model file is loaded here, once: a missing or damaged file is a
+    :class:`BackendUnavailable` saying how to build it. ``thesis`` falls back to the flat
+    stand-in, with a note saying so, when :mod:`tracker.thesis` itself is not installed.
     """
     if name == "flat":
         return FlatPoseEstimator, ""
@@ -51,25 +102,61 @@ def estimator_factory(
             f"the thesis pose model is not available ({error}): using the flat stand-in estimator"
         )
         return FlatPoseEstimator, note
+    try:
+        loaded = thesis.load_model(model)
+    except thesis.ModelFileError as error:
+        raise BackendUnavailable(
+            f"the thesis backend needs its pose model: {error}. Run `pantomime track train` "
+            "once (about 1.5 min, from MSRC-12), or leave out --backend thesis to use "
+            "BlazePose (`make blazepose`)"
+        ) from None
 
     def make_thesis(intrinsics: CameraIntrinsics) -> PoseEstimator:
-        return make(intrinsics, model)
+        return make(intrinsics, loaded)
 
     return make_thesis, ""
 
 
-def make_backend(name: str, focal: float | None = None, model: str | None = None) -> BackendChoice:
-    """The backend called ``name`` (one of :data:`BACKENDS`).
+def make_backend(name: str, options: BackendOptions | None = None) -> BackendChoice:
+    """The backend called ``name`` (one of :data:`BACKENDS`, or :data:`AUTO`), ready to run.
 
-    Raises ValueError for an unknown name and
-    :class:`~tracker.camera.blazepose.BlazePoseUnavailable` when BlazePose's environment
-    is missing.
+    Raises ValueError for an unknown name and :class:`BackendUnavailable` (BlazePose's
+    environment or model missing, the thesis model missing) with the fix in its message.
     """
+    options = options or BackendOptions()
+    asked = name
+    name = resolve(name)
     if name == "blazepose":
-        from .blazepose import BlazePoseBackend
+        from .blazepose import BlazePoseBackend, BlazePoseUnavailable
 
-        return BackendChoice(BlazePoseBackend(focal=focal))
-    if name not in BACKENDS:
-        raise ValueError(f"unknown backend {name!r}; pick one of {', '.join(BACKENDS)}")
-    make, note = estimator_factory(name, model)
-    return BackendChoice(FrontEndBackend(name, make, focal=focal), note)
+        try:
+            backend = BlazePoseBackend(
+                focal=options.focal, fov=options.fov, model=options.blazepose_model
+            )
+            backend.start()  # MediaPipe loads now: a broken environment is said first
+        except BlazePoseUnavailable as error:
+            raise BackendUnavailable(str(error)) from None
+        return BackendChoice(backend)
+    try:
+        make, note = estimator_factory(name, options.thesis_model)
+    except BackendUnavailable as error:
+        if asked == AUTO:
+            raise BackendUnavailable(
+                "no tracker backend is installed here: run `make blazepose` (MediaPipe's "
+                "BlazePose, the default backend, in .venv-blazepose; `make install` does it "
+                f"too). The thesis backend is not ready either: {error}"
+            ) from None
+        raise
+    if asked == AUTO:
+        note = "; ".join(
+            n for n in ("BlazePose is not installed (`make blazepose`): using the thesis "
+                        "backend", note) if n
+        )  # fmt: skip
+    front_end = None
+    if options.min_face is not None:
+        from .face import FaceDetector, FaceTracker
+        from .front_end import FrontEnd
+
+        front_end = FrontEnd(FaceTracker(FaceDetector(min_face=options.min_face)))
+    backend = FrontEndBackend(name, make, front_end, focal=options.focal, fov=options.fov)
+    return BackendChoice(backend, note)

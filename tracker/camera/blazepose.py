@@ -54,6 +54,7 @@ from ..body import BodyPose, CameraIntrinsics, camera_to_canonical
 from .pipeline import intrinsics_for
 
 WORKER = Path(__file__).with_name("blazepose_worker.py")
+MODELS = ("lite", "full", "heavy")  # BlazePose's landmark models; full is in the wheel
 ENV_VAR = "PANTOMIME_BLAZEPOSE_PYTHON"
 N_LANDMARKS = 33
 _HEADER = struct.Struct("<4sIII")
@@ -183,8 +184,12 @@ class BlazePoseBackend:
     ----------
     python : path, optional
         The interpreter with mediapipe (default :func:`find_python`).
-    focal : float, optional
-        Focal length in pixels (default :func:`~tracker.camera.pipeline.intrinsics_for`).
+    model : {"lite", "full", "heavy"}
+        BlazePose's landmark model (:data:`MODELS`): full is bundled with mediapipe
+        0.10.21; lite and heavy are downloaded by MediaPipe on first use (network needed).
+    focal, fov : float, optional
+        Focal length in pixels or field of view in degrees
+        (:func:`~tracker.camera.pipeline.intrinsics_for`).
     min_visibility : float
         Landmark visibility below which a joint is not reported.
     start_timeout : float
@@ -199,9 +204,14 @@ class BlazePoseBackend:
         focal: float | None = None,
         min_visibility: float = 0.5,
         start_timeout: float = 60.0,
+        model: str = "full",
+        fov: float | None = None,
     ) -> None:
+        if model not in MODELS:
+            raise ValueError(f"no BlazePose model {model!r}; pick one of {', '.join(MODELS)}")
         self.python = Path(python) if python is not None else find_python()
-        self.focal = focal
+        self.model = model
+        self.focal, self.fov = focal, fov
         self.min_visibility = float(min_visibility)
         self.start_timeout = float(start_timeout)
         self._process: subprocess.Popen | None = None
@@ -215,7 +225,7 @@ class BlazePoseBackend:
         self._log = tempfile.NamedTemporaryFile(prefix="blazepose-", suffix=".log")
         # -I: isolated, so the worker's folder (this package) is not on its import path.
         self._process = subprocess.Popen(
-            [str(self.python), "-I", str(WORKER)],
+            [str(self.python), "-I", str(WORKER), "--model", self.model],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             stderr=self._log,
@@ -225,8 +235,19 @@ class BlazePoseBackend:
         waiting, _, _ = select.select([self._process.stdout], [], [], self.start_timeout)
         if not waiting:
             self._fail(f"did not load MediaPipe within {self.start_timeout:g} s")
+        if self._process.stdout.peek(1) == b"" and self._process.wait(timeout=10) == 3:
+            self._fail_model()
         if self._read(4) != b"PRDY":
             self._fail("did not start")
+
+    def _fail_model(self) -> NoReturn:
+        self.close()
+        raise BlazePoseUnavailable(
+            f"BlazePose's {self.model} model is not installed: mediapipe 0.10.21 bundles only "
+            f"the full model and downloads lite and heavy on first use, which needs the "
+            f"network; run `make blazepose-models` once on a machine with network, or use "
+            f"--model full"
+        )
 
     def _read(self, size: int) -> bytes:
         assert self._process is not None and self._process.stdout is not None
@@ -257,7 +278,7 @@ class BlazePoseBackend:
             width,
             height,
         ):
-            self.intrinsics = intrinsics_for(width, height, self.focal)
+            self.intrinsics = intrinsics_for(width, height, self.focal, self.fov)
         try:
             self._process.stdin.write(_HEADER.pack(b"PFRM", height, width, 3))
             self._process.stdin.write(np.ascontiguousarray(image, np.uint8).data)

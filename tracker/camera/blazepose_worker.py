@@ -4,7 +4,9 @@ Run by :class:`tracker.camera.blazepose.BlazePoseBackend` with the interpreter o
 ``.venv-blazepose`` (``make blazepose``): MediaPipe 0.10.21 needs numpy<2 and brings
 opencv-contrib 4.11, so it cannot share the core's environment. This file imports only the
 standard library, numpy and mediapipe (never pantomime), so that environment needs nothing
-else. ``python blazepose_worker.py --check`` loads the model once and exits 0.
+else. ``python blazepose_worker.py [--model lite|full|heavy] [--check]``: ``--check`` loads the
+model once and exits 0; a model MediaPipe cannot load (lite and heavy are not in the wheel:
+MediaPipe downloads them on first use, which fails offline) exits 3 with one line saying so.
 
 Protocol (little-endian, one request then one answer, in order):
 
@@ -17,8 +19,9 @@ Protocol (little-endian, one request then one answer, in order):
   ``n == 0``: nobody found;
 * request ``b"PRST" + 12 zero bytes``: forget the tracked person (answer ``b"PRST"``).
 
-Model: MediaPipe Pose (BlazePose GHUM 3D), ``model_complexity=1`` (pose_landmark_full,
-bundled in the 0.10.21 wheel), video mode (the detector runs only when tracking is lost).
+Model: MediaPipe Pose (BlazePose GHUM 3D), ``--model`` lite, full (default; the only one
+bundled in the 0.10.21 wheel) or heavy (``model_complexity`` 0, 1, 2), video mode (the
+detector runs only when tracking is lost).
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ import time
 HEADER = struct.Struct("<4sIII")
 ANSWER = struct.Struct("<4sId")
 N_LANDMARKS = 33
+MODELS = {"lite": 0, "full": 1, "heavy": 2}
 
 
 def _read_exactly(stream, size: int) -> bytes:
@@ -43,12 +47,12 @@ def _read_exactly(stream, size: int) -> bytes:
     return b"".join(chunks)
 
 
-def _make_pose():
+def _make_pose(model: str = "full"):
     import mediapipe as mp
 
     return mp.solutions.pose.Pose(
         static_image_mode=False,
-        model_complexity=1,
+        model_complexity=MODELS[model],
         smooth_landmarks=True,
         enable_segmentation=False,
         min_detection_confidence=0.5,
@@ -56,10 +60,10 @@ def _make_pose():
     )
 
 
-def serve(source, sink) -> None:
+def serve(source, sink, model: str = "full", pose=None) -> None:
     import numpy as np
 
-    pose = _make_pose()
+    pose = pose if pose is not None else _make_pose(model)
     sink.write(b"PRDY")
     sink.flush()
     while True:
@@ -69,7 +73,7 @@ def serve(source, sink) -> None:
         magic, height, width, channels = HEADER.unpack(header)
         if magic == b"PRST":
             pose.close()
-            pose = _make_pose()
+            pose = _make_pose(model)
             sink.write(b"PRST")
             sink.flush()
             continue
@@ -91,12 +95,38 @@ def serve(source, sink) -> None:
         sink.flush()
 
 
+def _load(model: str):
+    """The model, or exit 3 saying why not (one line on stderr)."""
+    try:
+        return _make_pose(model)
+    except OSError as error:  # MediaPipe's download of a model not in the wheel failed
+        print(
+            f"blazepose worker: the {model} model is not installed and could not be "
+            f"downloaded ({type(error).__name__}: {error})",
+            file=sys.stderr,
+        )
+        raise SystemExit(3) from None
+
+
 def main(argv: list[str]) -> int:
-    if argv[1:] == ["--check"]:
-        _make_pose().close()
-        print("mediapipe pose loads")
+    args = argv[1:]
+    model = "full"
+    if "--model" in args:
+        at = args.index("--model")
+        model = args[at + 1] if at + 1 < len(args) else ""
+        del args[at : at + 2]
+    if model not in MODELS or args not in ([], ["--check"]):
+        print(f"usage: blazepose_worker.py [--model {'|'.join(MODELS)}] [--check]", file=sys.stderr)
+        return 2
+    sink = sys.stdout.buffer
+    if args != ["--check"]:
+        sys.stdout = sys.stderr  # stdout is the protocol: MediaPipe's own prints go to the log
+    pose = _load(model)
+    if args == ["--check"]:
+        pose.close()
+        print(f"mediapipe pose ({model}) loads")
         return 0
-    serve(sys.stdin.buffer, sys.stdout.buffer)
+    serve(sys.stdin.buffer, sink, model, pose)
     return 0
 
 

@@ -4,6 +4,8 @@ Drawn (BGR): the face box (green when detected, yellow while coasting) and the r
 searched near it (grey); skin blobs (magenta outlines) and their hand proposals (magenta
 dots); the hands' predictions (cyan rings) and measurements (filled: subject's left
 orange, right blue); the skeleton from the pose's pixels (white); a line of state text.
+Line widths, dot sizes and the text are scaled to the frame (:func:`overlay_scale`: 1 at
+480 px high), so a 1280x720 or a 4K frame is as readable as a webcam's.
 :class:`OverlayWriter` writes the frames as a video (``--view FILE``); :func:`encode_view`
 makes one a JPEG for the operator's console (``--publish-view HZ``, on
 ``pantomime/<user>/view``, :mod:`contract.keys`).
@@ -48,50 +50,63 @@ def _finite(p) -> bool:
     return p is not None and bool(np.isfinite(p).all())
 
 
+def overlay_scale(image: np.ndarray) -> float:
+    """How much bigger than on a 640x480 frame lines and text are drawn: the shorter side
+    over 480 (a 1280x720 frame: 1.5; a 320x240 one: 0.5, never thinner than 1 px)."""
+    return min(image.shape[:2]) / 480.0
+
+
 def draw_overlay(
     image: np.ndarray, pose: BodyPose, front: FrontEndResult | None = None, text: str = ""
 ) -> np.ndarray:
     """A copy of ``image`` with the front end's detections and the pose drawn on it."""
     canvas = image.copy()
+    scale = overlay_scale(image)
+
+    def width(pixels: float) -> int:
+        return max(1, round(pixels * scale))
+
     if front is not None:
         face = front.face
         if face.search_region is not None:
             x, y, w, h = face.search_region
-            cv2.rectangle(canvas, _pt((x, y)), _pt((x + w, y + h)), (128, 128, 128), 1)
+            cv2.rectangle(canvas, _pt((x, y)), _pt((x + w, y + h)), (128, 128, 128), width(1))
         if face.box is not None:
             colour = (0, 220, 0) if face.state is FaceState.TRACKING else (0, 220, 220)
             x, y, w, h = face.box
-            cv2.rectangle(canvas, _pt((x, y)), _pt((x + w, y + h)), colour, 2)
+            cv2.rectangle(canvas, _pt((x, y)), _pt((x + w, y + h)), colour, width(2))
         for blob in front.blobs:
             x, y, w, h = blob.box
-            cv2.rectangle(canvas, _pt((x, y)), _pt((x + w, y + h)), _MAGENTA, 1)
+            cv2.rectangle(canvas, _pt((x, y)), _pt((x + w, y + h)), _MAGENTA, width(1))
             for p in blob.proposals:
-                cv2.circle(canvas, _pt(p), 3, _MAGENTA, -1)
+                cv2.circle(canvas, _pt(p), width(3), _MAGENTA, -1)
         if front.hands is not None:
-            radius = int(0.3 * face.box[3]) if face.box is not None else 10
+            radius = int(0.3 * face.box[3]) if face.box is not None else width(10)
             for predicted, measured, colour in (
                 (front.hands.predicted_left, front.hands.left, _LEFT),
                 (front.hands.predicted_right, front.hands.right, _RIGHT),
             ):
                 if _finite(predicted):
-                    cv2.circle(canvas, _pt(predicted), radius, _CYAN, 1)
+                    cv2.circle(canvas, _pt(predicted), radius, _CYAN, width(1))
                 if _finite(measured):
-                    cv2.circle(canvas, _pt(measured), 6, colour, -1)
+                    cv2.circle(canvas, _pt(measured), width(6), colour, -1)
     for a, b in BONES:
         pa, pb = pose.pixels[_INDEX[a]], pose.pixels[_INDEX[b]]
         if _finite(pa) and _finite(pb):
-            cv2.line(canvas, _pt(pa), _pt(pb), _WHITE, 2)
+            cv2.line(canvas, _pt(pa), _pt(pb), _WHITE, width(2))
     for name in JOINTS:
         p = pose.pixels[_INDEX[name]]
         if _finite(p):
             side = name.rsplit("_", 1)[-1]
             colour = {"left": _LEFT, "right": _RIGHT}.get(side, _WHITE)
-            cv2.circle(canvas, _pt(p), 4, colour, -1)
+            cv2.circle(canvas, _pt(p), width(4), colour, -1)
     label = f"t={pose.time:6.2f}s {pose.state or ('tracking' if pose.tracked else 'lost')}"
     if text:
         label += f"  {text}"
-    cv2.putText(canvas, label, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 3)
-    cv2.putText(canvas, label, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.55, _WHITE, 1)
+    font = max(0.4, 0.55 * scale)
+    origin = (width(8), max(14, round(20 * scale)))
+    cv2.putText(canvas, label, origin, cv2.FONT_HERSHEY_SIMPLEX, font, (0, 0, 0), width(3))
+    cv2.putText(canvas, label, origin, cv2.FONT_HERSHEY_SIMPLEX, font, _WHITE, width(1))
     return canvas
 
 

@@ -27,14 +27,29 @@ from .estimator import PoseEstimator
 from .front_end import FrontEnd, FrontEndResult
 from .sources import Frame
 
+DEFAULT_FOV = float(np.degrees(2 * np.arctan(320 / 525)))
+"""Degrees across the image's longer side: the thesis's Kinect-like camera (f = 525 px at
+640x480, 62.7 degrees), about a laptop webcam's."""
 
-def intrinsics_for(width: int, height: int, focal: float | None = None) -> CameraIntrinsics:
-    """The camera of a ``width`` x ``height`` image: the thesis's Kinect-like field of view
-    (f = 525 px at 640x480, ~63 degrees across) unless ``focal`` (pixels) is given."""
+
+def intrinsics_for(
+    width: int, height: int, focal: float | None = None, fov: float | None = None
+) -> CameraIntrinsics:
+    """The camera of a ``width`` x ``height`` image, with square pixels and the principal
+    point at the centre: focal length ``focal`` pixels if given, else from ``fov``, the
+    field of view in degrees across the longer side (default :data:`DEFAULT_FOV`).
+
+    Square pixels whatever the aspect ratio: a 720x1280 phone video gets fx = fy (scaling
+    the 640x480 camera to it gave fx 591, fy 1400, a person squashed to half their depth).
+    """
     if focal is None:
-        return CameraIntrinsics().scaled(width, height)
+        angle = DEFAULT_FOV if fov is None else float(fov)
+        if not (np.isfinite(angle) and 1.0 <= angle <= 170.0):
+            raise ValueError(f"field of view must be 1-170 degrees, got {fov}")
+        focal = max(width, height) / 2 / np.tan(np.radians(angle) / 2)
     if not (np.isfinite(focal) and focal > 0):
         raise ValueError(f"focal length must be a positive number of pixels, got {focal}")
+    focal = float(focal)
     return CameraIntrinsics(focal, focal, (width - 1) / 2, (height - 1) / 2, width, height)
 
 
@@ -72,8 +87,8 @@ class FrontEndBackend:
         ``make_estimator(intrinsics) -> PoseEstimator``, called at the first frame (when
         the image size, hence the camera, is known).
     front_end : FrontEnd, optional
-    focal : float, optional
-        Focal length in pixels (default: :func:`intrinsics_for`'s).
+    focal, fov : float, optional
+        Focal length in pixels, or field of view in degrees (:func:`intrinsics_for`).
     """
 
     def __init__(
@@ -82,11 +97,12 @@ class FrontEndBackend:
         make_estimator: Callable[[CameraIntrinsics], PoseEstimator],
         front_end: FrontEnd | None = None,
         focal: float | None = None,
+        fov: float | None = None,
     ) -> None:
         self.name = name
         self.make_estimator = make_estimator
         self.front_end = front_end if front_end is not None else FrontEnd()
-        self.focal = focal
+        self.focal, self.fov = focal, fov
         self.estimator: PoseEstimator | None = None
         self.intrinsics: CameraIntrinsics | None = None
 
@@ -98,7 +114,7 @@ class FrontEndBackend:
             width,
             height,
         ):
-            self.intrinsics = intrinsics_for(width, height, self.focal)
+            self.intrinsics = intrinsics_for(width, height, self.focal, self.fov)
             self.estimator = self.make_estimator(self.intrinsics)
         assert self.estimator is not None
         front = self.front_end.process(image, time)

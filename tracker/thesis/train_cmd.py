@@ -6,7 +6,8 @@ Examples::
     pantomime track train --data DATA/MSRC12 --out model.npz --seed 1
     pantomime track train --data DATA/MSRC12 --small --subjects p01,p02 --limit 2  # seconds
 
-``--data`` defaults to ``$PANTOMIME_SHARED_DATA/MSRC12``. The model is trained on the
+``--data`` defaults to ``$PANTOMIME_SHARED_DATA/MSRC12``, else ``../shared/data/MSRC12``
+beside the repository when it is there. The model is trained on the
 training people p01-p15 only (:mod:`tracker.thesis.split`) unless ``--subjects`` says
 otherwise, and written where the tracker looks by default
 (:func:`tracker.thesis.default_model_path`) unless ``--out`` says otherwise. Errors a user
@@ -22,10 +23,15 @@ import time
 import warnings
 from pathlib import Path
 
+EXAMPLE = "pantomime track train --data ../shared/data/MSRC12"
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--data", type=Path, help="the MSRC-12 folder (default: $PANTOMIME_SHARED_DATA/MSRC12)"
+        "--data",
+        type=Path,
+        help="the MSRC-12 folder (default: $PANTOMIME_SHARED_DATA/MSRC12, else "
+        "../shared/data/MSRC12 beside the repository)",
     )
     parser.add_argument("--out", type=Path, help="model file (default: the user's cache)")
     parser.add_argument(
@@ -78,9 +84,12 @@ def run(args: argparse.Namespace) -> int:
 
 def _default_data() -> Path:
     shared = os.environ.get("PANTOMIME_SHARED_DATA")
-    if not shared:
-        raise ValueError("give the MSRC-12 folder with --data (or set PANTOMIME_SHARED_DATA)")
-    return Path(shared) / "MSRC12"
+    if shared:
+        return Path(shared) / "MSRC12"
+    beside = Path(__file__).resolve().parents[3] / "shared" / "data" / "MSRC12"
+    if beside.is_dir():
+        return beside
+    raise ValueError("give the MSRC-12 folder with --data (or set PANTOMIME_SHARED_DATA)")
 
 
 if __name__ == "__main__":

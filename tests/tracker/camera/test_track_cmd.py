@@ -168,7 +168,12 @@ def test_the_thesis_backend_tracks_a_real_clip_into_the_service(
     endpoint = loopback_endpoint()
     hub = StreamHub(*model)
     settings = TrackSettings(
-        video=str(path), user="erin", connect=(endpoint,), speed=0.0, model=str(model_file)
+        video=str(path),
+        backend="thesis",
+        user="erin",
+        connect=(endpoint,),
+        speed=0.0,
+        thesis_model=str(model_file),
     )
     with ZenohBridge(hub, make_config(listen=[endpoint])):
         summary = track(settings)
