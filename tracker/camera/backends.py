@@ -30,6 +30,7 @@ from .pipeline import Backend, FrontEndBackend
 BACKENDS = ("blazepose", "thesis", "flat")
 AUTO = "auto"  # blazepose where its environment is installed, else thesis
 THESIS_MODULE = "tracker.thesis"
+ARM_LOST_AFTER_S = 0.2
 
 
 class BackendUnavailable(RuntimeError):
@@ -112,7 +113,10 @@ def estimator_factory(
         ) from None
 
     def make_thesis(intrinsics: CameraIntrinsics) -> PoseEstimator:
-        return make(intrinsics, loaded)
+        # An arm is reported only while its hand is said (0.2 s of coasting through a
+        # missed frame or two): the front end says "hand lost" rather than a wrong hand,
+        # and the filter's guess must not put it back (docs/tracker.md).
+        return make(intrinsics, loaded, arm_lost_after=ARM_LOST_AFTER_S)
 
     return make_thesis, ""
 

@@ -124,3 +124,77 @@ def compare_2d(predicted: np.ndarray, annotated: np.ndarray, alpha: float = 0.2)
         "pck": float(np.concatenate(pooled_hits).mean()),
     }
     return result
+
+
+HANDS = ("hand_left", "hand_right")
+
+
+def hand_agreement(candidate: np.ndarray, reference: np.ndarray) -> dict:
+    """How often a tracker's hands sit where a reference tracker's are, in shoulder widths.
+
+    Both are ``(frames, len(JOINTS), 2)`` pixels (:attr:`BodyPose.pixels`, NaN where not
+    reported). A *hand-frame* is one hand in one frame that both report while the reference
+    also has both shoulders (its shoulder width is the unit: a person's size in the image,
+    near or far). Returns:
+
+    * ``hand_frames``; ``within_half`` and ``beyond_one``: the share of them with the
+      candidate's hand within half a shoulder width of the reference's, and more than one
+      away (a hand on the wrong thing);
+    * ``coverage``: the share of the reference's hand-frames the candidate reports at all
+      (a tracker cannot agree by saying nothing without this showing it);
+    * ``unconfirmed``: hands the candidate reports where the reference sees no person's hand.
+    """
+    candidate = np.asarray(candidate, float)
+    reference = np.asarray(reference, float)
+    if candidate.shape != reference.shape:
+        raise ValueError(f"candidate {candidate.shape} and reference {reference.shape} differ")
+    left, right = JOINTS.index("shoulder_left"), JOINTS.index("shoulder_right")
+    width = np.linalg.norm(reference[:, left] - reference[:, right], axis=1)
+    distances, referenced, unconfirmed = [], 0, 0
+    for hand in HANDS:
+        j = JOINTS.index(hand)
+        ours = np.isfinite(candidate[:, j]).all(axis=1)
+        theirs = np.isfinite(reference[:, j]).all(axis=1) & np.isfinite(width) & (width > 0)
+        referenced += int(theirs.sum())
+        unconfirmed += int((ours & ~np.isfinite(reference[:, j]).all(axis=1)).sum())
+        both = ours & theirs
+        distances.append(
+            np.linalg.norm(candidate[both, j] - reference[both, j], axis=1) / width[both]
+        )
+    d = np.concatenate(distances)
+    n = len(d)
+    return {
+        "hand_frames": n,
+        "within_half": float((d <= 0.5).mean()) if n else float("nan"),
+        "beyond_one": float((d > 1.0).mean()) if n else float("nan"),
+        "coverage": n / referenced if referenced else float("nan"),
+        "unconfirmed": unconfirmed,
+    }
+
+
+def person_agreement(candidate: np.ndarray, reference: np.ndarray, tracked: np.ndarray) -> dict:
+    """Frames a tracker calls tracked, and how many of them are on the reference's person.
+
+    ``tracked`` ``(frames,)`` is the candidate's claim; a claimed frame is *on the person*
+    when its head (else neck) is within one reference shoulder width of the reference's
+    head (else neck). Returns ``tracked`` (share of frames claimed), ``on_person`` (share
+    of claimed frames the reference confirms) and ``reference_tracked`` (share of frames the
+    reference has a person with shoulders in).
+    """
+    candidate = np.asarray(candidate, float)
+    reference = np.asarray(reference, float)
+    tracked = np.asarray(tracked, bool)
+    left, right = JOINTS.index("shoulder_left"), JOINTS.index("shoulder_right")
+    width = np.linalg.norm(reference[:, left] - reference[:, right], axis=1)
+
+    def anchor(pixels: np.ndarray) -> np.ndarray:
+        head, neck = pixels[:, JOINTS.index("head")], pixels[:, JOINTS.index("neck")]
+        return np.where(np.isfinite(head).all(axis=1)[:, None], head, neck)
+
+    distance = np.linalg.norm(anchor(candidate) - anchor(reference), axis=1) / width
+    confirmed = tracked & np.isfinite(distance) & (np.nan_to_num(distance, nan=np.inf) <= 1.0)
+    return {
+        "tracked": float(tracked.mean()) if len(tracked) else float("nan"),
+        "on_person": float(confirmed.sum() / tracked.sum()) if tracked.any() else float("nan"),
+        "reference_tracked": float(np.isfinite(width).mean()) if len(width) else float("nan"),
+    }

@@ -33,6 +33,7 @@ from .face import NECK_BELOW_FACE_TOP, FaceObservation, FaceState, FaceTracker
 from .foreground import Foreground
 from .hands import HandAssignment, HandTracker, SkinBlob, find_blobs
 from .skin import SkinModel
+from .static_skin import StaticSkin
 
 # The masked region around the face: the box grown by this fraction sideways and upwards,
 # and down to the neck (hair and the throat are skin-coloured but are not hands).
@@ -85,6 +86,13 @@ class FrontEnd:
     clock : callable
         The clock stage times are read from: wall time by default (latency), or e.g.
         ``time.thread_time`` for CPU time on a shared machine (the benchmark).
+    min_motion, max_across, min_area : float
+        A tracked hand is said (measured) only with at least ``min_motion`` of the
+        foreground around it, at most ``max_across`` face heights across the body's
+        midline, on a blob of at least ``min_area`` face areas (:meth:`_confident`).
+    max_foreground : float
+        Share of the frame on the foreground above which the camera is taken to be moving
+        and no hand is said.
     """
 
     def __init__(
@@ -93,16 +101,24 @@ class FrontEnd:
         skin: SkinModel | None = None,
         foreground: Foreground | None = None,
         hands: HandTracker | None = None,
+        static: StaticSkin | None = None,
         work_width: int = 320,
         foreground_width: int = 160,
         skin_threshold: int = 90,
         clock: Callable[[], float] = _time.perf_counter,
+        min_motion: float = 0.6,
+        max_across: float = 0.25,
+        min_area: float = 0.16,
+        max_foreground: float = 0.4,
     ) -> None:
+        self.max_foreground = float(max_foreground)
         self.clock = clock
+        self.min_motion, self.max_across, self.min_area = min_motion, max_across, min_area
         self.face = face if face is not None else FaceTracker()
         self.skin = skin if skin is not None else SkinModel()
         self.foreground = foreground if foreground is not None else Foreground()
         self.hands = hands if hands is not None else HandTracker()
+        self.static = static if static is not None else StaticSkin()
         self.work_width = int(work_width)
         self.foreground_width = int(foreground_width)
         self.skin_threshold = int(skin_threshold)
@@ -113,6 +129,7 @@ class FrontEnd:
         self.face.reset()
         self.hands.reset()
         self.foreground.reset()
+        self.static.reset()
 
     def process(self, image: np.ndarray, time: float) -> FrontEndResult:
         """Measure the person in the BGR ``image`` taken at ``time`` (seconds)."""
@@ -141,6 +158,9 @@ class FrontEnd:
             self.skin.update(lab, box * scale)
         likelihood = self.foreground.weigh(self.skin.back_project(lab), mask)
         _mask_face(likelihood, box * scale)
+        tracked = [p * scale for p in self.hands.tracked_points()]
+        static = self.static.update(likelihood, mask, tracked, float(box[3]) * scale, time)
+        likelihood[static > 0] = 0  # skin-coloured background is never a hand
         self.last_likelihood = likelihood
         after_skin = clock()
 
@@ -148,24 +168,57 @@ class FrontEnd:
         blobs = find_blobs(likelihood, face_height * scale, mask, self.skin_threshold)
         blobs = [_rescale(b, 1.0 / scale) for b in blobs]
         proposals = np.zeros((0, 2), float)
-        moving = np.zeros(0)
+        moving = motion = np.zeros(0)
+        owner = np.zeros(0, int)
         if blobs:
+            owner = np.concatenate([np.full(len(b.proposals), k) for k, b in enumerate(blobs)])
             proposals = np.concatenate([b.proposals for b in blobs])
             moving = np.concatenate([np.full(len(b.proposals), b.moving) for b in blobs])
-        hands = self.hands.update(proposals, face.neck, face_height, time, moving)
+            motion = np.concatenate([b.end_motion for b in blobs])  # type: ignore[misc]
+        hands = self.hands.update(proposals, face.neck, face_height, time, moving, motion)
         timings.update(skin=after_skin - after_face, hands=clock() - after_skin)
 
         measured = face.measured
         nan2 = np.full(2, np.nan)
+        # A camera that moves (handheld) puts the whole frame on the foreground: motion then
+        # says nothing about hands, and skin-coloured background moves too. Hands lost.
+        still_camera = float(np.count_nonzero(mask)) <= self.max_foreground * mask.size
+        said = {
+            hand: point
+            if still_camera
+            and self._confident(hand, hands, blobs, owner, motion, face.neck, face_height)
+            else nan2
+            for hand, point in (("left", hands.left), ("right", hands.right))
+        }
         measurement = BodyMeasurement(
             time,
             head=face.centre if measured else nan2,
             neck=face.neck if measured else nan2.copy(),
-            hand_left=hands.left,
-            hand_right=hands.right,
+            hand_left=said["left"],
+            hand_right=said["right"],
             face_height=face_height if measured else float("nan"),
         )
         return FrontEndResult(measurement, face, blobs, hands, timings)
+
+    def _confident(self, hand, hands, blobs, owner, motion, neck, face_height) -> bool:
+        """Whether the proposal ``hand`` took is said as a measurement (else "hand lost").
+
+        The hand is still tracked either way; what is said must be a hand: one that moves
+        (the foreground around it: still skin is furniture, a print, an elbow), on its own
+        side of the body, on a blob the size of a hand at least (the gates' values from the
+        tuning clips, against BlazePose: docs/tracker.md).
+        """
+        index = hands.proposal.get(hand)
+        if index is None:
+            return False
+        point = getattr(hands, hand)
+        side = 1.0 if hand == "left" else -1.0
+        blob = blobs[int(owner[index])]
+        return bool(
+            motion[index] >= self.min_motion
+            and side * (point[0] - neck[0]) >= -self.max_across * face_height
+            and blob.area >= self.min_area * face_height**2
+        )
 
     def _foreground(self, small: np.ndarray) -> np.ndarray:
         factor = self.foreground_width / small.shape[1]
@@ -198,4 +251,5 @@ def _rescale(blob: SkinBlob, factor: float) -> SkinBlob:
         blob.box * factor,
         point(blob.proposals),
         blob.moving,
+        blob.end_motion,
     )

@@ -37,7 +37,12 @@ import numpy as np
 from .face import NECK_BELOW_FACE_TOP
 from .kalman import ConstantVelocityKalman
 
-SHOULDER_OFFSET = (1.0, 0.6)  # face heights from the neck to a shoulder (sideways, down)
+# Face heights from the neck (face top + 1.65 face heights) to a shoulder, sideways and down:
+# BlazePose's shoulders on the tuning clips, median 0.96 and 0.07 (10-90 %: 0.80-1.16 and
+# -0.06-0.26). A hand is at most ARM_REACH face heights from its shoulder there (99 %: 3.76,
+# the largest 3.90, an arm held straight).
+SHOULDER_OFFSET = (1.0, 0.1)
+ARM_REACH = 4.0
 
 
 @dataclass(frozen=True)
@@ -49,6 +54,7 @@ class SkinBlob:
     box: np.ndarray  # (x, y, w, h)
     proposals: np.ndarray  # (1 or 2, 2): the points it proposes as hands
     moving: float = 1.0  # fraction of its pixels on the foreground
+    end_motion: np.ndarray | None = None  # (1 or 2,): foreground fraction around each proposal
 
 
 @dataclass(frozen=True)
@@ -59,6 +65,7 @@ class HandAssignment:
     right: np.ndarray
     predicted_left: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
     predicted_right: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
+    proposal: dict[str, int] = field(default_factory=dict)  # hand -> index of the proposal taken
 
 
 def find_blobs(
@@ -128,8 +135,26 @@ def find_blobs(
                     [centroid + 1.2 * major_std * axis, centroid - 1.2 * major_std * axis]
                 )
         box = np.array([x, y, w, h], float)
-        blobs.append(SkinBlob(centroid, area, box, proposals, float(moving[i])))
+        end_motion = np.full(len(proposals), float(moving[i]))
+        if foreground is not None and len(proposals) == 2:
+            end_motion = _motion_around(foreground, proposals, 0.4 * face_height)
+        blobs.append(SkinBlob(centroid, area, box, proposals, float(moving[i]), end_motion))
     return blobs
+
+
+def _motion_around(foreground: np.ndarray, points: np.ndarray, radius: float) -> np.ndarray:
+    """The foreground fraction in a square of half-side ``radius`` around each point: a
+    forearm's moving end is its hand (the elbow moves less)."""
+    r = max(round(radius), 1)
+    height, width = foreground.shape[:2]
+    result = np.zeros(len(points))
+    for k, (u, v) in enumerate(points):
+        x, y = round(u), round(v)
+        patch = foreground[
+            max(y - r, 0) : min(y + r + 1, height), max(x - r, 0) : min(x + r + 1, width)
+        ]
+        result[k] = float((patch > 0).mean()) if patch.size else 0.0
+    return result
 
 
 class HandTracker:
@@ -149,6 +174,20 @@ class HandTracker:
         Extra cost of the right hand right of the left hand (in the image) by > 0.5 face.
     min_moving : float
         Fraction of a blob on the foreground for an untracked hand to start on it.
+    arm_reach : float
+        Face heights from a hand's own shoulder (:data:`SHOULDER_OFFSET`) beyond which a
+        proposal is not that hand: an arm reaches no farther.
+    motion_weight : float
+        How much a moving proposal (foreground around it) is preferred over a still one:
+        of a forearm's two ends, the hand is the one that moves.
+    cross_limit : float
+        Face heights a hand may be across the body's midline (the neck's u) on the other
+        side: to the other shoulder (1.0) and a little beyond, never at the far end of the
+        other arm (a hanging hand's track was taken by the other forearm's elbow end).
+    pickup_side : float
+        Face heights out from the midline, on its own side, where an untracked hand may be
+        picked up: a hand in front of the chest's middle may be either (the other hand's
+        track, with this hand out of view, took it), a hand at the side is that side's.
     """
 
     def __init__(
@@ -159,9 +198,15 @@ class HandTracker:
         miss_cost: float = 1.1,
         cross_cost: float = 0.6,
         min_moving: float = 0.1,
+        arm_reach: float = ARM_REACH,
+        motion_weight: float = 0.3,
+        cross_limit: float = 1.5,
+        pickup_side: float = 0.5,
     ) -> None:
+        self.cross_limit, self.pickup_side = float(cross_limit), float(pickup_side)
         self.gate, self.reach, self.hold_s = float(gate), float(reach), float(hold_s)
         self.min_moving = float(min_moving)
+        self.arm_reach, self.motion_weight = float(arm_reach), float(motion_weight)
         self.miss_cost, self.cross_cost = float(miss_cost), float(cross_cost)
         self.reset()
 
@@ -169,6 +214,10 @@ class HandTracker:
         self._filters: dict[str, ConstantVelocityKalman | None] = {"left": None, "right": None}
         self._last_seen = {"left": -np.inf, "right": -np.inf}
         self._last_time: float | None = None
+
+    def tracked_points(self) -> list[np.ndarray]:
+        """Where the tracked hands were last (their filters' positions)."""
+        return [k.position.copy() for k in self._filters.values() if k is not None]
 
     def _new_filter(self, point: np.ndarray, face_height: float) -> ConstantVelocityKalman:
         # Noise scales with the face: a hand moves ~3 m/s^2 ≈ 20 face heights/s^2 at most.
@@ -188,9 +237,11 @@ class HandTracker:
         face_height: float,
         time: float,
         moving: np.ndarray | None = None,
+        motion: np.ndarray | None = None,
     ) -> HandAssignment:
         """Assign ``proposals`` ``(P, 2)`` (pixels) given the neck and face height at ``time``;
-        ``moving`` ``(P,)`` is the foreground fraction of each proposal's blob (default 1)."""
+        ``moving`` ``(P,)`` is the foreground fraction of each proposal's blob (default 1),
+        ``motion`` ``(P,)`` the foreground fraction around each proposal (default 0)."""
         dt = 0.0 if self._last_time is None else time - self._last_time
         self._last_time = time
         predicted = {}
@@ -201,10 +252,12 @@ class HandTracker:
 
         proposals = np.asarray(proposals, float).reshape(-1, 2)
         moving = np.ones(len(proposals)) if moving is None else np.asarray(moving, float)
+        motion = np.zeros(len(proposals)) if motion is None else np.asarray(motion, float)
         near = np.linalg.norm(proposals - neck, axis=1) <= self.reach * face_height
-        proposals, moving = proposals[near], moving[near]
+        proposals, moving, motion = proposals[near], moving[near], motion[near]
         cost = {
             hand: self._costs(hand, proposals, moving, neck, face_height)
+            - self.motion_weight * motion
             for hand in ("left", "right")
         }
         best, choice = np.inf, (None, None)
@@ -221,7 +274,8 @@ class HandTracker:
             if total < best:
                 best, choice = total, (left, right)
 
-        measured = {}
+        measured: dict[str, np.ndarray] = {}
+        chosen: dict[str, int] = {}
         for hand, index in zip(("left", "right"), choice, strict=True):
             if index is None:
                 measured[hand] = np.full(2, np.nan)
@@ -234,8 +288,9 @@ class HandTracker:
                 kalman.update(point)
             self._last_seen[hand] = time
             measured[hand] = point.copy()
+            chosen[hand] = int(np.flatnonzero(near)[index])
         return HandAssignment(
-            measured["left"], measured["right"], predicted["left"], predicted["right"]
+            measured["left"], measured["right"], predicted["left"], predicted["right"], chosen
         )
 
     def _costs(
@@ -249,19 +304,22 @@ class HandTracker:
         """Cost of each proposal for ``hand`` (inf where it may not take it)."""
         if len(proposals) == 0:
             return np.zeros(0)
+        # The subject's left hand is on the image's right (larger u), and vice versa.
+        side = 1.0 if hand == "left" else -1.0
+        shoulder = neck + face_height * np.array([side * SHOULDER_OFFSET[0], SHOULDER_OFFSET[1]])
+        reachable = np.linalg.norm(proposals - shoulder, axis=1) <= self.arm_reach * face_height
+        reachable &= side * (proposals[:, 0] - neck[0]) >= -self.cross_limit * face_height
         kalman = self._filters[hand]
         if kalman is not None:
             distance = np.linalg.norm(proposals - kalman.position, axis=1)
             normalised = distance / (self.gate * face_height)
-            return np.where(normalised <= 1.0, normalised**2, np.inf)
-        # The subject's left hand is on the image's right (larger u), and vice versa.
-        side = 1.0 if hand == "left" else -1.0
-        on_side = side * (proposals[:, 0] - neck[0]) >= -0.5 * face_height
+            return np.where((normalised <= 1.0) & reachable, normalised**2, np.inf)
+        on_side = side * (proposals[:, 0] - neck[0]) >= self.pickup_side * face_height
         on_side &= moving >= self.min_moving
         # ... and below the top of the face: a hand is picked up where hands start (at rest,
         # in front of the body); skin-coloured walls and lamps above a person's head are
         # common, hands that rise above it are followed by their tracks.
         on_side &= proposals[:, 1] >= neck[1] - NECK_BELOW_FACE_TOP * face_height
-        shoulder = neck + face_height * np.array([side * SHOULDER_OFFSET[0], SHOULDER_OFFSET[1]])
+        on_side &= reachable
         far = np.linalg.norm(proposals - shoulder, axis=1) / (self.reach * face_height)
         return np.where(on_side, 1.0 - 0.5 * np.minimum(far, 1.0), np.inf)

@@ -52,8 +52,9 @@ def test_a_missing_thesis_model_is_said_at_once_not_after_a_subscriber_wait(
 ) -> None:
     path, _ = asl_clip("yes")
     started = time.monotonic()
+    env = {"PANTOMIME_CACHE": str(tmp_path)}
     done = _pantomime("track", "--video", str(path), "--backend", "thesis",
-                      "--connect", "tcp/127.0.0.1:9", env={"PANTOMIME_CACHE": str(tmp_path)})  # fmt: skip
+                      "--connect", "tcp/127.0.0.1:9", env=env)  # fmt: skip
     took = time.monotonic() - started
     assert done.returncode == 2 and "pantomime track train" in done.stderr
     assert took < 8.0  # no 10 s wait for the unreachable router before saying so
