@@ -22,6 +22,8 @@ MODULES = (
     "sim_bench",
     "service_bench",
     "tracker_bench",
+    "tracker_agreement_bench",
+    "live_chain_bench",
     "tracker_pose_bench",
     "flight_bench",
     "console_bench",

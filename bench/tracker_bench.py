@@ -78,16 +78,15 @@ def _pin_one_core() -> int:
     return core
 
 
-def _backend(name: str, min_face: float | None = None, clock=time.thread_time):
+def _backend(name: str, min_face: float | None = None, clock=time.thread_time, model: str = "full"):
     """The named backend, and a note when it is not what the name says (or None: absent)."""
-    from tracker.camera.backends import make_backend
-    from tracker.camera.blazepose import BlazePoseUnavailable
+    from tracker.camera.backends import BackendOptions, BackendUnavailable, make_backend
     from tracker.camera.face import FaceDetector, FaceTracker
     from tracker.camera.front_end import FrontEnd
 
     try:
-        choice = make_backend(name)
-    except BlazePoseUnavailable as error:
+        choice = make_backend(name, BackendOptions(blazepose_model=model))
+    except BackendUnavailable as error:
         return None, str(error).splitlines()[0]
     backend = choice.backend
     if hasattr(backend, "front_end"):
@@ -157,7 +156,7 @@ def _save_overlays(name: str, clip: str, tracked, indices) -> None:
             tiles.append(cv2.resize(image, None, fx=scale, fy=scale))
     if tiles:
         OUT.mkdir(parents=True, exist_ok=True)
-        cv2.imwrite(str(OUT / f"{name}_{clip}.png"), np.hstack(tiles))
+        cv2.imwrite(str(OUT / f"{name.split()[0]}_{clip}.png"), np.hstack(tiles))
 
 
 def _speed_rows(name: str, runs: list[Run], command: str) -> list[dict]:
@@ -249,6 +248,8 @@ def measure(quick: bool = False) -> list[dict]:
         if backend is None:
             rows.append(_row(f"{name}: not run", note, "", command))
             continue
+        if name == "blazepose":
+            name = "blazepose --model full"
         if note:
             rows.append(_row(f"{name}: note", note, "", command))
         try:
@@ -284,12 +285,23 @@ def measure(quick: bool = False) -> list[dict]:
                         command,
                     )
                 )
-            if name != "blazepose":
+            if not name.startswith("blazepose"):
                 backend.close()
                 backend, _ = _backend(name, min_face=12.0)
             jhmdb_run = _track(backend, jhmdb_clip)
             _save_overlays(name, "jhmdb", jhmdb_run.tracked, (5, 20, 35))
             rows += _accuracy_rows(name, jhmdb_run.tracked, annotated, command)
+        finally:
+            backend.close()
+    for model in ("lite", "heavy"):  # BlazePose's other landmark models (--model): speed only
+        backend, note = _backend("blazepose", model=model)
+        if backend is None:
+            rows.append(_row(f"blazepose --model {model}: not run", note, "", command))
+            continue
+        try:
+            _track(backend, asl / f"{held_out[0]}.mkv")
+            runs_ = [_track(backend, asl / f"{clip}.mkv") for clip in held_out]
+            rows += _speed_rows(f"blazepose --model {model}", runs_, command)
         finally:
             backend.close()
     return rows

@@ -37,6 +37,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from recogniser.joints import JOINTS
+
 if TYPE_CHECKING:
     from contract.session import Credentials
 
@@ -44,6 +46,7 @@ if TYPE_CHECKING:
 
 TRAIN_MODULE = "tracker.thesis.train_cmd"
 _STAGES = ("decode", "face", "skin", "hands", "pose")
+_HAND_ROWS = [JOINTS.index("hand_left"), JOINTS.index("hand_right")]
 
 
 @dataclass(frozen=True)
@@ -79,6 +82,7 @@ class TrackSummary:
 
     frames: int = 0  # frames tracked (gap frames included)
     tracked: int = 0  # frames with a person tracked
+    hands: int = 0  # frames with at least one hand said (a tracked person's hands may be lost)
     published: int = 0
     out_of_order: int = 0  # frames not newer than the previous one (not published)
     camera_dropped: int = 0  # live frames replaced by newer ones before being tracked
@@ -225,6 +229,7 @@ def track(
         publisher.put(encode_frame(stamp, pose.joints, summary.published, user_ned))
         summary.published += 1
         summary.tracked += int(pose.tracked)
+        summary.hands += int(bool(np.isfinite(pose.joints[_HAND_ROWS]).all(axis=1).any()))
         times.append(frame.stamp)
         positions.append(pose.joints)
         overlay = None
@@ -332,7 +337,6 @@ def _open_session(settings: TrackSettings, wait: float):
 def _save(settings: TrackSettings, times, positions, backend: str) -> Path:
     assert settings.save is not None
     from contract.recording import save_recordings
-    from recogniser.joints import JOINTS
     from recogniser.track import JointTrack
 
     source = settings.video or settings.images or f"camera {settings.camera}"
@@ -513,13 +517,14 @@ def _report(settings: TrackSettings, summary: TrackSummary) -> None:
     if summary.note:
         print(f"note: {summary.note}")
     share = summary.tracked / summary.frames if summary.frames else 0.0
+    hands = summary.hands / summary.frames if summary.frames else 0.0
     stages = ", ".join(
         f"{k} {1000 * v / max(summary.frames, 1):.1f}" for k, v in summary.stage_s.items() if v
     )
     print(
         f"{summary.backend}: {summary.frames} frames in {summary.seconds:.1f} s "
-        f"({summary.fps:.1f} fps), person "
-        f"tracked in {share:.0%}; {summary.published} published on {keys.joints(settings.user)}"
+        f"({summary.fps:.1f} fps), person tracked in {share:.0%}, a hand in {hands:.0%}; "
+        f"{summary.published} published on {keys.joints(settings.user)}"
         f"; ms/frame: {stages}"
     )
     if summary.camera_dropped:
