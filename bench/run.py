@@ -24,6 +24,7 @@ MODULES = (
     "tracker_bench",
     "tracker_agreement_bench",
     "live_chain_bench",
+    "tracker_peer_bench",
     "tracker_pose_bench",
     "flight_bench",
     "console_bench",

@@ -383,8 +383,9 @@ def add_tracking_options(parser: argparse.ArgumentParser, user: str) -> None:
         "--min-face",
         type=float,
         metavar="PX",
-        help="thesis backend: the smallest face (pixels) searched for (default 36 px; 12 "
-        "finds a face ~15 px high, a person 5 m from a 640x480 webcam, at 4x the search cost)",
+        help="thesis backend: the smallest face (pixels) searched for (default 36; 12 "
+        "searches the frame upscaled 2x, ~4x the cost while searching; a person farther "
+        "than ~3 m is BlazePose's)",
     )
     parser.add_argument(
         "--fov",

@@ -134,13 +134,13 @@ def make_backend(name: str, options: BackendOptions | None = None) -> BackendCho
         from .blazepose import BlazePoseBackend, BlazePoseUnavailable
 
         try:
-            backend = BlazePoseBackend(
+            blazepose = BlazePoseBackend(
                 focal=options.focal, fov=options.fov, model=options.blazepose_model
             )
-            backend.start()  # MediaPipe loads now: a broken environment is said first
+            blazepose.start()  # MediaPipe loads now: a broken environment is said first
         except BlazePoseUnavailable as error:
             raise BackendUnavailable(str(error)) from None
-        return BackendChoice(backend)
+        return BackendChoice(blazepose)
     try:
         make, note = estimator_factory(name, options.thesis_model)
     except BackendUnavailable as error:

@@ -235,7 +235,8 @@ class BlazePoseBackend:
         waiting, _, _ = select.select([self._process.stdout], [], [], self.start_timeout)
         if not waiting:
             self._fail(f"did not load MediaPipe within {self.start_timeout:g} s")
-        if self._process.stdout.peek(1) == b"" and self._process.wait(timeout=10) == 3:
+        stdout = self._process.stdout
+        if stdout.peek(1) == b"" and self._process.wait(timeout=10) == 3:  # type: ignore[attr-defined]
             self._fail_model()
         if self._read(4) != b"PRDY":
             self._fail("did not start")

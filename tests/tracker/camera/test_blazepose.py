@@ -81,3 +81,20 @@ def test_blazepose_frames_reach_the_service_over_zenoh(asl_clip) -> None:
         assert poll_until(lambda: hub.metrics.frames_in >= 12)
     assert summary.published == summary.tracked == hub.metrics.frames_in == 12
     assert hub.metrics.frames_dropped == 0 and hub.rejected_frames() == 0
+
+
+def test_the_lite_model_loads_or_is_said_missing_with_the_command_that_fetches_it(
+    asl_clip,
+) -> None:
+    """mediapipe 0.10.21 bundles only the full model; lite is downloaded on first use."""
+    from tracker.camera.backends import BackendOptions, BackendUnavailable, make_backend
+
+    try:
+        choice = make_backend("blazepose", BackendOptions(blazepose_model="lite"))
+    except BackendUnavailable as error:  # offline: MediaPipe could not download it
+        assert "make blazepose-models" in str(error) and "--model full" in str(error)
+        return
+    _, frames = asl_clip("again")
+    with choice.backend as lite:
+        assert lite.model == "lite"
+        assert lite.process(frames[5], 0.0)[0].tracked
