@@ -76,7 +76,7 @@ def measure(quick: bool = False, against: str = BEFORE_GATING) -> list[dict]:
         count = dict.fromkeys(versions, 0)
         for _ in range(1 if quick else 2):
             for name, (make_backend, track_frame, frame_type) in versions.items():
-                for clip, images in frames.items():
+                for images in frames.values():
                     backend = make_backend("thesis").backend
                     started = time.process_time()
                     for i, image in enumerate(images):
