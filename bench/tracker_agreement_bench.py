@@ -20,7 +20,10 @@ Contact sheets (``out/tracker_bench/contact_*.png``, not committed): per clip a 
 frames through the thesis backend (its overlay, BlazePose's hands as yellow (left) and
 green (right) crosses) and, last, BlazePose's own overlay of the middle frame.
 
-Run: ``python -m bench.tracker_agreement_bench [--quick]`` (``--quick``: six clips).
+Run: ``python -m bench.tracker_agreement_bench [--quick] [--against REV]`` (``--quick``:
+six clips; ``--against REV``: the same measure on the tracker of another commit, e.g. the
+one before issue 17's gating, ``4decfd0``, its ``tracker``, ``recogniser`` and ``contract``
+taken from git and this tree's measuring functions put in).
 """
 
 from __future__ import annotations
@@ -191,7 +194,45 @@ def _pooled(totals: dict[str, list]) -> list[dict]:
     return rows
 
 
-if __name__ == "__main__":
-    from bench import script
+def measure_at(revision: str, quick: bool = False) -> list[dict]:
+    """:func:`measure` run on another commit's tracker, in a child process."""
+    import json
+    import os
+    import subprocess
+    import sys
+    import tempfile
 
-    raise SystemExit(script(measure, __doc__))
+    from .tracker_bench import REPO
+
+    with tempfile.TemporaryDirectory() as folder:
+        archive = subprocess.run(
+            ["git", "-C", str(REPO), "archive", revision, "tracker", "recogniser", "contract"],
+            capture_output=True,
+            check=True,
+        ).stdout
+        subprocess.run(["tar", "-x", "-C", folder], input=archive, check=True)
+        here = REPO / "tracker" / "camera" / "evaluation.py"  # the measure, not the tracker
+        (Path(folder) / "tracker" / "camera" / "evaluation.py").write_text(here.read_text())
+        out = Path(folder) / "rows.json"
+        code = (
+            "import json, sys; from bench.tracker_agreement_bench import measure; "
+            f"json.dump(measure({quick!r}), open({str(out)!r}, 'w'))"
+        )
+        env = {**os.environ, "PYTHONPATH": folder}
+        subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, check=True)
+        rows = json.loads(out.read_text())
+    command = f"{COMMAND} --against {revision}"
+    return [{**r, "quantity": f"at {revision}: {r['quantity']}", "command": command} for r in rows]
+
+
+if __name__ == "__main__":
+    import argparse
+
+    from bench import table
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--against", help="measure another commit's tracker instead")
+    args = parser.parse_args()
+    rows = measure_at(args.against, args.quick) if args.against else measure(args.quick)
+    print(table(rows), flush=True)

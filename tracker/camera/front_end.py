@@ -13,8 +13,10 @@ Stages per frame (seed figure 1.1; each is its own module):
 
 Measurements are what was measured in this frame: ``head``/``neck``/``face_height`` are
 NaN when the face was not detected (also while it coasts), the hands NaN when no proposal
-was assigned. :attr:`FrontEndResult.lost` says when nobody is tracked at all (no face for
-longer than the face tracker's ``coast_s``): the pipeline then reports
+was assigned or the hand taken is not vouched for (:meth:`FrontEnd._confident`: still,
+across the body, too small, a moving camera): "hand lost", never a wrong hand.
+:attr:`FrontEndResult.lost` says when nobody is tracked at all (no face for longer than the
+face tracker's ``coast_s``): the pipeline then reports
 :meth:`BodyPose.lost <tracker.body.BodyPose.lost>`. Stage times (seconds) are returned with
 each result, for the benchmark and the overlay.
 """

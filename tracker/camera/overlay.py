@@ -3,7 +3,8 @@
 Drawn (BGR): the face box (green when detected, yellow while coasting) and the region
 searched near it (grey); skin blobs (magenta outlines) and their hand proposals (magenta
 dots); the hands' predictions (cyan rings) and measurements (filled: subject's left
-orange, right blue); the skeleton from the pose's pixels (white); a line of state text.
+orange, right blue; a ring of the same colour: tracked but not said, "hand lost"); the
+skeleton from the pose's pixels (white); a line of state text.
 Line widths, dot sizes and the text are scaled to the frame (:func:`overlay_scale`: 1 at
 480 px high), so a 1280x720 or a 4K frame is as readable as a webcam's.
 :class:`OverlayWriter` writes the frames as a video (``--view FILE``); :func:`encode_view`
@@ -82,14 +83,17 @@ def draw_overlay(
                 cv2.circle(canvas, _pt(p), width(3), _MAGENTA, -1)
         if front.hands is not None:
             radius = int(0.3 * face.box[3]) if face.box is not None else width(10)
-            for predicted, measured, colour in (
-                (front.hands.predicted_left, front.hands.left, _LEFT),
-                (front.hands.predicted_right, front.hands.right, _RIGHT),
+            m = front.measurement
+            for predicted, tracked, said, colour in (
+                (front.hands.predicted_left, front.hands.left, m.hand_left, _LEFT),
+                (front.hands.predicted_right, front.hands.right, m.hand_right, _RIGHT),
             ):
                 if _finite(predicted):
                     cv2.circle(canvas, _pt(predicted), radius, _CYAN, width(1))
-                if _finite(measured):
-                    cv2.circle(canvas, _pt(measured), width(6), colour, -1)
+                if _finite(said):  # measured and said: a filled dot
+                    cv2.circle(canvas, _pt(said), width(6), colour, -1)
+                elif _finite(tracked):  # tracked but not said ("hand lost"): a ring
+                    cv2.circle(canvas, _pt(tracked), width(6), colour, width(1))
     for a, b in BONES:
         pa, pb = pose.pixels[_INDEX[a]], pose.pixels[_INDEX[b]]
         if _finite(pa) and _finite(pb):
