@@ -214,11 +214,17 @@ def measure_at(revision: str, quick: bool = False) -> list[dict]:
         here = REPO / "tracker" / "camera" / "evaluation.py"  # the measure, not the tracker
         (Path(folder) / "tracker" / "camera" / "evaluation.py").write_text(here.read_text())
         out = Path(folder) / "rows.json"
+        # The other tracker first on the path (before the working directory, this tree,
+        # which `python -c` puts first); bench itself is only here.
         code = (
-            "import json, sys; from bench.tracker_agreement_bench import measure; "
+            f"import json, sys; sys.path.insert(0, {folder!r}); import tracker; "
+            f"assert tracker.__file__.startswith({folder!r}), tracker.__file__; "
+            "from bench.tracker_agreement_bench import measure; "
             f"json.dump(measure({quick!r}), open({str(out)!r}, 'w'))"
         )
-        env = {**os.environ, "PYTHONPATH": folder}
+        from tracker.camera.blazepose import ENV_VAR, find_python
+
+        env = {**os.environ, ENV_VAR: str(find_python())}  # the reference: this tree's
         subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, check=True)
         rows = json.loads(out.read_text())
     command = f"{COMMAND} --against {revision}"

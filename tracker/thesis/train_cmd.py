@@ -24,6 +24,8 @@ import warnings
 from pathlib import Path
 
 EXAMPLE = "pantomime track train --data ../shared/data/MSRC12"
+# Where a checkout of the project finds the shared data (``../shared/data`` beside it).
+SHARED_BESIDE = Path(__file__).resolve().parents[3] / "shared" / "data" / "MSRC12"
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -86,9 +88,8 @@ def _default_data() -> Path:
     shared = os.environ.get("PANTOMIME_SHARED_DATA")
     if shared:
         return Path(shared) / "MSRC12"
-    beside = Path(__file__).resolve().parents[3] / "shared" / "data" / "MSRC12"
-    if beside.is_dir():
-        return beside
+    if SHARED_BESIDE.is_dir():
+        return SHARED_BESIDE
     raise ValueError("give the MSRC-12 folder with --data (or set PANTOMIME_SHARED_DATA)")
 
 

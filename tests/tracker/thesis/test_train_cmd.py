@@ -33,6 +33,7 @@ def test_train_writes_to_the_default_path(msrc12, tmp_path, monkeypatch):
 
 def test_train_errors_are_one_line(tmp_path, msrc12, capsys, monkeypatch):
     monkeypatch.delenv("PANTOMIME_SHARED_DATA", raising=False)
+    monkeypatch.setattr(train_cmd, "SHARED_BESIDE", tmp_path / "no-shared-data")
     assert train_cmd.run(_args()) == 2
     assert "--data" in capsys.readouterr().err
     assert train_cmd.run(_args("--data", str(tmp_path / "missing"))) == 2
@@ -41,3 +42,15 @@ def test_train_errors_are_one_line(tmp_path, msrc12, capsys, monkeypatch):
     err = capsys.readouterr().err
     assert err.startswith("pantomime track train:") and "p99" in err
     assert train_cmd.run(_args("--data", str(msrc12), "--limit", "0")) == 2
+
+
+def test_train_finds_the_shared_data_beside_the_checkout(tmp_path, monkeypatch):
+    """A checkout with ../shared/data beside it needs no --data (issue 17: `pantomime track
+    train` asked for MSRC-12 the user had next to them)."""
+    monkeypatch.delenv("PANTOMIME_SHARED_DATA", raising=False)
+    beside = tmp_path / "shared" / "data" / "MSRC12"
+    beside.mkdir(parents=True)
+    monkeypatch.setattr(train_cmd, "SHARED_BESIDE", beside)
+    assert train_cmd._default_data() == beside
+    monkeypatch.setenv("PANTOMIME_SHARED_DATA", str(tmp_path / "elsewhere"))
+    assert train_cmd._default_data() == tmp_path / "elsewhere" / "MSRC12"
