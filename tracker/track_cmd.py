@@ -131,15 +131,19 @@ def open_source(settings: TrackSettings):
     """The frame source the settings name; FileNotFoundError/ValueError if unusable."""
     from .camera.sources import CameraSource, ImageFolderSource, VideoSource, open_camera
 
-    chosen = [s is not None for s in (settings.camera, settings.video, settings.images)]
-    if sum(chosen) != 1:
-        raise ValueError("give exactly one source: --camera N, --video FILE or --images FOLDER")
+    _check_one_source(settings)
     if settings.video is not None:
         return VideoSource(settings.video)
     if settings.images is not None:
         return ImageFolderSource(settings.images, settings.images_fps)
     index = int(settings.camera)  # type: ignore[arg-type]
     return CameraSource(lambda: open_camera(index))
+
+
+def _check_one_source(settings: TrackSettings) -> None:
+    chosen = [s is not None for s in (settings.camera, settings.video, settings.images)]
+    if sum(chosen) != 1:
+        raise ValueError("give exactly one source: --camera N, --video FILE or --images FOLDER")
 
 
 def _check_save(folder: str | None) -> None:
@@ -185,6 +189,8 @@ def track(
     if not (settings.publish_view >= 0 and np.isfinite(settings.publish_view)):
         raise ValueError(f"--publish-view must be a rate >= 0, got {settings.publish_view}")
     _check_save(settings.save)
+    if source is None:
+        _check_one_source(settings)  # a typo in the options is said before MediaPipe loads
     choice = backend or make_backend(settings.backend, backend_options(settings))
     backend = choice.backend
     summary = TrackSummary(note=choice.note, backend=_describe(backend))
