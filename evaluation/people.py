@@ -298,6 +298,7 @@ def mime_session(
     tracker: TrackerModel | None = None,
     everyday_motion: bool = True,
     ranges: strokes.StrokeRanges = strokes.DEFAULT_RANGES,
+    person: Person | None = None,
 ) -> Session:
     """A person miming ``n_mimes`` behaviours (each of the five in turn, in a drawn order),
     with everyday motion between and around them when ``everyday_motion``.
@@ -315,9 +316,13 @@ def mime_session(
     ranges : StrokeRanges
         Stroke sizes and places (:data:`evaluation.strokes.DEFAULT_RANGES`, the
         evaluation's; :data:`~evaluation.strokes.WIDE` only to fit the rejection on).
+    person : Person, optional
+        Replace the drawn person (another session of the same person: enrolment's
+        held-out takes, :mod:`evaluation.enrolment`).
     """
     rng = np.random.default_rng([int(seed), _MIME_KIND])
-    person = Person.draw(rng)
+    drawn_person = Person.draw(rng)
+    person = person or drawn_person
     drawn_tracker = TrackerModel.draw(rng)
     timeline = Timeline(person, rng, ranges)
     order = [str(b) for b in rng.permutation(BEHAVIOURS)]
