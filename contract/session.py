@@ -14,17 +14,38 @@ parts:
 * :class:`AccessPolicy`: who may connect to a session that *listens* (the service in peer
   mode, or the router) and what each may do. Everyone who connects must be in
   ``users_file`` (``user:password`` lines, Zenoh's dictionary file); a session without, or
-  with wrong, credentials is refused before any message is read. Then, by key:
+  with wrong, credentials is refused before any message is read. Then each login is granted
+  **its own people**: every tracker and every service login comes with the pantomime users
+  it may publish or serve, as patterns (``alice``; ``lab-*``, every user whose id starts with
+  ``lab-``; ``*``, every user). By key:
 
   ==============================  ==============================================================
-  ``pantomime/*/joints``,         put: ``trackers`` only; subscribe: ``services`` only (people's
-  ``pantomime/*/view``            poses and camera images are nobody else's business)
-  ``pantomime/*/behaviour``       put, answer queries (a queryable): ``services`` only; subscribe
-                                  and query: every authenticated user
+  ``pantomime/<u>/joints``,       put: the trackers granted ``<u>`` only; subscribe: the
+  ``pantomime/<u>/view``          services granted ``<u>`` only (people's poses and camera
+                                  images are nobody else's business)
+  ``pantomime/<u>/behaviour``     put, answer queries (reply): the services granted ``<u>``
+                                  only; subscribe and query: every authenticated user
   ``pantomime/control/stop``      put: every authenticated user (``stop=None``, the default), or
                                   only the users named in ``stop``; subscribe: ``services``
   anything else                   denied (``default_permission = "deny"``: the admin space too)
   ==============================  ==============================================================
+
+  So a tracker's credentials fly only its own people's drone (issue 19: tracker ``bob`` on
+  ``pantomime/alice/joints`` made a take-off "from alice" and the vehicle climbed), put only
+  their camera views (bob's JPEG on ``pantomime/alice/view`` was served as alice's), and a
+  service login used from another host reads and speaks for only the users its service
+  serves: give each service host its own login. Zenoh enforces it where each message enters
+  (``ingress``) or leaves (``egress``) the listening session: a service may declare its
+  wildcard subscriber and queryable, but only its users' samples are routed to it and only
+  its users' replies and behaviours leave it; a tracker sees the wildcard subscriber (so its
+  publisher knows someone listens) but may put only on its users' keys. The same config
+  runs the Python router and ``zenohd`` (:func:`config_dict`).
+
+  Zenoh's users file has room for nothing but ``user:password`` (``zenohd`` reads it as it
+  is), so which users each login may publish is the policy's (``--trackers
+  cam1=alice,bob``; ``zenoh_trackers = {cam1 = ["alice", "bob"]}`` in the service's
+  settings); :meth:`AccessPolicy.owner` tells the service which tracker a user belongs to,
+  for its per-tracker admission quota (:mod:`service.hub`).
 
   The stop is open to every authenticated user by default because it only ever makes the
   vehicle safer: it brakes and holds, and it never cancels a land (the drone adapter's
@@ -49,6 +70,8 @@ from __future__ import annotations
 
 import ipaddress
 import json
+import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -117,6 +140,56 @@ def read_users(path: str | Path) -> dict[str, str]:
     return users
 
 
+USER_GRANT = re.compile(r"[A-Za-z0-9_-]{0,64}\*?")
+"""A grant of pantomime users: an id, a prefix then ``*``, or ``*`` (every user)."""
+
+Grants = Mapping[str, Sequence[str]]
+"""Login -> the user patterns it is granted (:data:`USER_GRANT`)."""
+
+
+def _grants(value: Grants | Sequence[str], what: str, bare: tuple[str, ...] | None) -> dict:
+    """``value`` as ``{login: (pattern, ...)}``; a bare login (a sequence of names) gets
+    ``bare``, or is an error when ``bare`` is None."""
+    if not isinstance(value, Mapping):
+        if bare is None:
+            raise ValueError(
+                f"say which users each of the {what} may publish ({what} = {{login = "
+                f'["alice"]}}, --{what} login=alice,bob, or "*" for every user)'
+            )
+        value = {login: bare for login in value}
+    grants: dict[str, tuple[str, ...]] = {}
+    for login, patterns in value.items():
+        patterns = (patterns,) if isinstance(patterns, str) else tuple(patterns)
+        if not patterns:
+            raise ValueError(f"{what} login {login!r} is granted no users")
+        for pattern in patterns:
+            if not isinstance(pattern, str) or not pattern or not USER_GRANT.fullmatch(pattern):
+                raise ValueError(
+                    f"{what} login {login!r}: {str(pattern)[:70]!r} is not a user id, a "
+                    "prefix followed by '*', or '*'"
+                )
+            if pattern == "control":
+                raise ValueError(f"{what} login {login!r}: 'control' is not a user")
+        grants[login] = patterns
+    return grants
+
+
+def grant_keys(patterns: Sequence[str], suffix: str) -> list[str]:
+    """The key expressions ``pantomime/<pattern>/<suffix>`` for user patterns (``lab-*``
+    becomes Zenoh's chunk wildcard ``lab-$*``).
+
+    >>> grant_keys(["alice", "lab-*", "*"], "joints")
+    ['pantomime/alice/joints', 'pantomime/lab-$*/joints', 'pantomime/*/joints']
+    """
+    chunks = [p if not p.endswith("*") or p == "*" else p[:-1] + "$*" for p in patterns]
+    return [f"{keys.PREFIX}/{chunk}/{suffix}" for chunk in chunks]
+
+
+def grants_user(patterns: Sequence[str], user: str) -> bool:
+    """Whether ``patterns`` grant ``user``."""
+    return any(p == user or (p.endswith("*") and user.startswith(p[:-1])) for p in patterns)
+
+
 @dataclass(frozen=True)
 class AccessPolicy:
     """Who may connect to a listening session and what each may do (module docstring).
@@ -125,23 +198,25 @@ class AccessPolicy:
     ----------
     users_file : path
         Zenoh's dictionary file: one ``user:password`` per line; only these may connect.
-    services : sequence of str
-        Users that are a pantomime service (or a second instance of it).
-    trackers : sequence of str
-        Users that may publish joint frames.
+    services : mapping of login to user patterns, or sequence of logins
+        The logins of pantomime services and the users each serves (a bare login: every
+        user, ``*``). Give each service host its own login.
+    trackers : mapping of login to user patterns
+        The logins that may publish joint frames and views, each for its own users only.
     stop : sequence of str, optional
         Users that may put on the stop key; None (the default): every authenticated user.
     """
 
     users_file: Path
-    services: tuple[str, ...]
-    trackers: tuple[str, ...]
+    services: Grants | Sequence[str]
+    trackers: Grants
     stop: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "users_file", Path(self.users_file))
-        object.__setattr__(self, "services", tuple(self.services))
-        object.__setattr__(self, "trackers", tuple(self.trackers))
+        object.__setattr__(self, "services", _grants(self.services, "services", ("*",)))
+        trackers = _grants(self.trackers, "trackers", None) if self.trackers else {}
+        object.__setattr__(self, "trackers", trackers)
         if self.stop is not None:
             object.__setattr__(self, "stop", tuple(self.stop))
         try:
@@ -157,10 +232,14 @@ class AccessPolicy:
         if not self.services:
             raise ValueError("name the service's users: only they may publish behaviours")
 
+    def owner(self, user: str) -> str:
+        """The tracker login(s) that may publish ``user``, by the most specific grant (an
+        exact id, then the longest prefix, then ``*``); ``""`` if none may."""
+        return owner_of(self.trackers, user)  # type: ignore[arg-type]
+
     def access_control(self) -> dict[str, Any]:
         """Zenoh's ``access_control`` section for this policy (the table above)."""
-        joints, behaviours, stop = keys.ALL_JOINTS, keys.ALL_BEHAVIOURS, keys.STOP
-        views = keys.ALL_VIEWS  # a tracker's annotated camera frames, for the console
+        behaviours, stop = keys.ALL_BEHAVIOURS, keys.STOP
         rules: list[dict[str, Any]] = []
         subjects: list[dict[str, Any]] = [{"id": "everyone"}]  # every authenticated session
         policies: list[dict[str, Any]] = []
@@ -183,23 +262,39 @@ class AccessPolicy:
             policies.append({"subjects": [subject], "rules": ids})
 
         # Ingress: what a remote session may send here; egress: what it may be sent.
-        allow(
-            "services",
-            self.services,
-            [
-                ("ingress", ["put", "declare_queryable", "reply"], [behaviours]),
-                ("ingress", ["declare_subscriber"], [joints, views, stop]),
-                ("egress", ["put"], [joints, views, stop]),
-                ("egress", ["query"], [behaviours]),
-            ],
-        )
-        if self.trackers:  # the egress rule lets a tracker see the service listening
+        # Declaring a wildcard subscriber or queryable is allowed to every service (so a
+        # tracker's publisher sees someone listening); the samples, replies and behaviours
+        # that pass are each login's own users' (a rule on a wildcard key admits a
+        # declaration only if the rule's keys include the whole of it).
+        services: Grants = self.services  # type: ignore[assignment]
+        trackers: Grants = self.trackers
+        for login, patterns in services.items():
             allow(
-                "trackers",
-                self.trackers,
+                f"service-{login}",
+                (login,),
                 [
-                    ("ingress", ["put"], [joints, views]),
-                    ("egress", ["declare_subscriber"], [joints, views]),
+                    ("ingress", ["declare_subscriber"], [keys.ALL_JOINTS, keys.ALL_VIEWS, stop]),
+                    ("ingress", ["declare_queryable"], [behaviours]),
+                    ("ingress", ["put", "reply"], grant_keys(patterns, "behaviour")),
+                    (
+                        "egress",
+                        ["put"],
+                        [*grant_keys(patterns, "joints"), *grant_keys(patterns, "view"), stop],
+                    ),
+                    ("egress", ["query"], [behaviours]),
+                ],
+            )
+        for login, patterns in trackers.items():
+            allow(
+                f"tracker-{login}",
+                (login,),
+                [
+                    (
+                        "ingress",
+                        ["put"],
+                        [*grant_keys(patterns, "joints"), *grant_keys(patterns, "view")],
+                    ),
+                    ("egress", ["declare_subscriber"], [keys.ALL_JOINTS, keys.ALL_VIEWS]),
                 ],
             )
         allow(
@@ -218,6 +313,29 @@ class AccessPolicy:
             "subjects": subjects,
             "policies": policies,
         }
+
+
+def owner_of(trackers: Grants, user: str) -> str:
+    """The tracker login(s) (comma-joined, sorted) whose most specific grant names ``user``:
+    an exact id beats the longest prefix, which beats ``*``; ``""`` if none does.
+
+    >>> owner_of({"cam1": ["alice"], "lab": ["lab-*"], "any": ["*"]}, "lab-3")
+    'lab'
+    """
+    best: tuple[int, list[str]] = (-1, [])
+    for login, patterns in trackers.items():
+        for pattern in patterns:
+            if pattern == user:
+                rank = 1000
+            elif grants_user([pattern], user):
+                rank = len(pattern) - 1
+            else:
+                continue
+            if rank > best[0]:
+                best = (rank, [login])
+            elif rank == best[0] and login not in best[1]:
+                best[1].append(login)
+    return ",".join(sorted(best[1]))
 
 
 def is_loopback(endpoint: str) -> bool:

@@ -13,11 +13,16 @@ router. That router holds the users file and the access policy
 ``pantomime router --new-users pantomime,tracker,operator --users-file users.txt`` writes a
 users file with random passwords (mode 0600) to start from.
 
+Each tracker login is granted its own people (``--trackers LOGIN=USER,USER``, repeated per
+login; ``lab-*`` grants every user id starting ``lab-``, ``*`` every user), each service
+login the people it serves (``--services LOGIN=USER,...``; a bare ``--services LOGIN``
+serves everyone).
+
 Examples::
 
-    pantomime router --new-users pantomime,tracker --users-file users.txt
+    pantomime router --new-users pantomime,alice-cam,bob-cam --users-file users.txt
     pantomime router --listen tcp/0.0.0.0:7447 --users-file users.txt \\
-        --services pantomime --trackers tracker
+        --services pantomime --trackers alice-cam=alice --trackers bob-cam=bob
     pantomime router ... --zenohd-config router.json5 && zenohd -c router.json5
 """
 
@@ -58,13 +63,46 @@ def _names(text: str | None) -> list[str]:
     return [n.strip() for n in (text or "").split(",") if n.strip()]
 
 
+def parse_grants(values: list[str] | None, what: str) -> dict[str, list[str]] | list[str]:
+    """``["cam1=alice,bob", "cam2=lab-*"]`` -> ``{"cam1": ["alice", "bob"], "cam2":
+    ["lab-*"]}``. Values without ``=`` are bare logins (``["a,b"]`` -> ``["a", "b"]``), which
+    :class:`~contract.session.AccessPolicy` grants every user for services and refuses for
+    trackers."""
+    grants: dict[str, list[str]] = {}
+    bare: list[str] = []
+    for value in values or []:
+        login, equals, users = value.partition("=")
+        if equals:
+            grants.setdefault(login.strip(), []).extend(_names(users))
+        else:
+            bare.extend(_names(value))
+    if not bare:
+        return grants
+    if grants:
+        if what == "trackers":
+            raise ValueError(f"say which users tracker {bare[0]!r} may publish: {bare[0]}=USER,...")
+        grants.update({login: ["*"] for login in bare})
+        return grants
+    return bare
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--listen", action="append", help="endpoint, e.g. tcp/0.0.0.0:7447 (default loopback)"
     )
     parser.add_argument("--users-file", required=True, help="user:password lines (Zenoh's)")
-    parser.add_argument("--services", help="comma-separated users that are the service")
-    parser.add_argument("--trackers", help="comma-separated users that may publish joints")
+    parser.add_argument(
+        "--services",
+        action="append",
+        help="LOGIN=USER,... a service login and the people it serves (bare LOGIN: everyone); "
+        "repeat per login",
+    )
+    parser.add_argument(
+        "--trackers",
+        action="append",
+        help="LOGIN=USER,... a tracker login and the people it may publish (USER may be "
+        "'prefix*' or '*'); repeat per login",
+    )
     parser.add_argument(
         "--stop", help="comma-separated users that may stop (default: every authenticated user)"
     )
@@ -85,7 +123,10 @@ def run(args: argparse.Namespace) -> int:
         listen = args.listen or ["tcp/127.0.0.1:7447"]
         stop = tuple(_names(args.stop)) if args.stop is not None else None
         policy = AccessPolicy(
-            users_file, tuple(_names(args.services)), tuple(_names(args.trackers)), stop
+            users_file,
+            parse_grants(args.services, "services"),
+            parse_grants(args.trackers, "trackers"),
+            stop,
         )
         if args.zenohd_config:
             text = json.dumps(zenohd_config(listen, policy, args.zenohd_users_file), indent=2)

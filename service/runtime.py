@@ -76,7 +76,16 @@ class Service:
         self.settings = settings
         if model is None or config is None:
             model, config = train(settings.library, settings.recogniser)
-        self.hub = StreamHub(model, config, max_users=settings.max_users)
+        trackers_known = isinstance(settings.zenoh_trackers, dict) and bool(settings.zenoh_trackers)
+        self.hub = StreamHub(
+            model,
+            config,
+            max_users=settings.max_users,
+            max_users_per_tracker=settings.max_users_per_tracker if trackers_known else None,
+            owner=settings.tracker_of,
+            on_forget=self._forget_user,
+            controller=lambda: self.gate.controller,
+        )
         self.gate = SafetyGate(
             SafetySettings(
                 max_gap_s=config.max_gap,
@@ -213,10 +222,34 @@ class Service:
         if self.drone is not None:
             self.drone.request(intent)
 
+    def _forget_user(self, user: str) -> None:
+        """The hub forgot ``user`` (any thread): so does every per-user map here, and the
+        gate (on the loop). With the console open, a flood of new user names used to grow
+        ``_skeleton_due`` for ever (+10.3 MB in 240 s)."""
+        self._skeleton_due.pop(user, None)
+        self._view_due.pop(user, None)
+        with self._views_lock:
+            self._views.pop(user, None)
+        if self._loop is not None and not self._loop.is_closed():
+            self._loop.call_soon_threadsafe(self.gate.forget, user)
+
+    def _prune(self) -> None:
+        """Loop, every tick: drop what any per-user map still holds of users the hub does
+        not track (a frame racing its user's eviction may have re-added one)."""
+        tracked = set(self.hub.users())
+        for table in (self._skeleton_due, self._view_due):
+            for user in [u for u in list(table) if u not in tracked]:
+                table.pop(user, None)
+        with self._views_lock:
+            for user in [u for u in self._views if u not in tracked]:
+                del self._views[user]
+        self.gate.forget_all_but(tracked)
+
     async def _watch_streams(self) -> None:
         while True:
             await asyncio.sleep(TICK_S)
             self.hub.evict_idle()  # users silent for the hub's timeout count as never seen
+            self._prune()
             stalled = {user: self.hub.seconds_since_frame(user) for user in self.hub.users()}
             state = self.drone.state if self.drone is not None else None
             intent = self.gate.on_tick(time.monotonic(), stalled, state)
@@ -231,7 +264,11 @@ class Service:
         if not self._listeners or self._loop is None or self._loop.is_closed():
             return
         now = time.monotonic()
-        due = self._skeleton_due.get(user, 0.0)
+        due = self._skeleton_due.get(user)
+        if due is None:
+            if self.hub.seconds_since_frame(user) == float("inf"):
+                return  # a user the hub turned away: nothing kept for it
+            due = 0.0
         if now < due:
             return
         # Advance by one period (not from now), so 30 frames/s give 10 skeletons/s, not 7.5;
@@ -242,8 +279,6 @@ class Service:
             frame = decode_frame(payload)
         except PayloadError:
             return  # the hub has counted it
-        if self.hub.seconds_since_frame(user) == float("inf"):
-            return  # a user the hub turned away (more than max_users)
         joints = {
             name: None if np.isnan(p).any() else [round(float(c), 3) for c in p]
             for name, p in zip(JOINTS, frame.positions, strict=True)
@@ -259,9 +294,15 @@ class Service:
 
     def _view_from_zenoh(self, user: str, payload: bytes) -> None:
         """Zenoh thread: keep a tracker's annotated frame (a JPEG) and say so, decimated."""
+        tracked = self.hub.seconds_since_frame(user) != float("inf")
         with self._views_lock:
             bad = len(payload) > keys.MAX_VIEW_BYTES or not payload.startswith(keys.JPEG_MAGIC)
-            if bad or (user not in self._views and len(self._views) >= self.settings.max_users):
+            # Only a tracked user's view is kept (names that send no joints cannot fill it)
+            if (
+                bad
+                or not tracked
+                or (user not in self._views and len(self._views) >= self.settings.max_users)
+            ):
                 self.views_dropped += 1
                 return
             sequence = self._views[user][0] + 1 if user in self._views else 1

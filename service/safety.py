@@ -211,6 +211,19 @@ class SafetyGate:
         self.controller = None
         self._hovered = False
 
+    def forget(self, user: str) -> None:
+        """The service no longer tracks ``user``: drop its runs (never the controller's)."""
+        if user != self.controller:
+            self._runs.pop(user, None)
+            self._last_reason.pop(user, None)
+
+    def forget_all_but(self, users: set[str]) -> None:
+        """:meth:`forget` every user not in ``users``."""
+        for user in [u for u in self._runs if u not in users]:
+            self.forget(user)
+        for user in [u for u in self._last_reason if u not in users]:
+            self.forget(user)
+
     def stop(self, source: str) -> Intent:
         """The stop that always works: gesture control latched off, a ``stop`` intent out.
 

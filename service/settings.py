@@ -14,8 +14,9 @@ Everything listens on loopback unless told otherwise (REST ``127.0.0.1``, Zenoh
 ``tcp/127.0.0.1:7447``, MAVSDK ``udpin://127.0.0.1:14540``). Opening any of them to a network
 needs credentials, and the settings refuse to load without them:
 
-* Zenoh beyond loopback needs ``zenoh_users_file`` (who may connect) and the users who are
-  trackers (``zenoh_trackers``): :class:`contract.session.AccessPolicy` says what each may do;
+* Zenoh beyond loopback needs ``zenoh_users_file`` (who may connect) and the tracker logins
+  with the people each may publish (``zenoh_trackers = {cam1 = ["alice"]}``):
+  :class:`contract.session.AccessPolicy` says what each may do;
 * REST beyond loopback needs ``token``;
 * MAVLink beyond loopback has no credentials to give (MAVSDK does not sign MAVLink), so it
   needs ``vehicle_network_trusted = true``: anyone who can send to that port can pose as the
@@ -44,7 +45,7 @@ from pydantic_settings import (
     TomlConfigSettingsSource,
 )
 
-from contract.session import MIN_PASSWORD, AccessPolicy, Credentials, check_listen
+from contract.session import MIN_PASSWORD, AccessPolicy, Credentials, check_listen, owner_of
 from recogniser.config import RecogniserConfig
 
 
@@ -81,12 +82,16 @@ class ServiceSettings(BaseSettings):
     zenoh_user: str | None = None
     zenoh_password: SecretStr | None = Field(None, min_length=MIN_PASSWORD)
     zenoh_users_file: Path | None = None
-    zenoh_services: list[str] = Field(default_factory=list)  # default: [zenoh_user]
-    zenoh_trackers: list[str] = Field(default_factory=list)
+    # login -> the people it serves / may publish (contract.session.AccessPolicy); a bare
+    # service login serves everyone. Default services: [zenoh_user].
+    zenoh_services: dict[str, list[str]] | list[str] = Field(default_factory=list)
+    zenoh_trackers: dict[str, list[str]] | list[str] = Field(default_factory=dict)
     zenoh_stop: list[str] | None = None  # None: every authenticated user may stop
     # Recogniser
     library: str = "synthetic"
     max_users: int = Field(16, ge=1)
+    # Users one tracker login may hold at once (service.hub); with zenoh_trackers known
+    max_users_per_tracker: int = Field(8, ge=1)
     recogniser: RecogniserConfig = Field(default_factory=RecogniserConfig)
     # Drone (None: recognise only, fly nothing)
     drone_url: str | None = "udpin://127.0.0.1:14540"
@@ -144,9 +149,14 @@ class ServiceSettings(BaseSettings):
         if not services:
             raise ValueError("with zenoh_users_file, name the service's users (zenoh_services)")
         stop = None if self.zenoh_stop is None else tuple(self.zenoh_stop)
-        return AccessPolicy(
-            self.zenoh_users_file, tuple(services), tuple(self.zenoh_trackers), stop
-        )
+        return AccessPolicy(self.zenoh_users_file, services, self.zenoh_trackers, stop)
+
+    def tracker_of(self, user: str) -> str:
+        """The tracker login(s) that may publish ``user`` (``""``: not known; everyone is
+        then one pool for the hub's admission)."""
+        if not isinstance(self.zenoh_trackers, dict):
+            return ""
+        return owner_of(self.zenoh_trackers, user)
 
     @classmethod
     def settings_customise_sources(

@@ -30,8 +30,15 @@ from contract.session import (  # noqa: E402
 )
 from service.testing import loopback_endpoint, poll_until  # noqa: E402
 
-PASSWORDS = {"svc": "service-secret", "cam": "tracker-secret", "op": "operator-secret"}
+PASSWORDS = {
+    "svc": "service-secret",
+    "cam": "tracker-secret",
+    "op": "operator-secret",
+    "bob-cam": "bobs-tracker-secret",
+    "svc-b": "service-b-secret",
+}
 JOINTS = keys.joints("alice")
+TRACKERS = {"cam": ["alice"], "bob-cam": ["bob"]}  # each tracker login its own people
 BEHAVIOUR = keys.behaviour("alice")
 
 
@@ -91,7 +98,7 @@ def answers(session: zenoh.Session, key: str = BEHAVIOUR) -> list[bytes]:
 
 
 def test_a_session_without_or_with_wrong_credentials_is_refused(users_file) -> None:
-    policy = AccessPolicy(users_file, services=["svc"], trackers=["cam"])
+    policy = AccessPolicy(users_file, services=["svc"], trackers=TRACKERS)
     with network(policy) as (endpoint, _, heard):
         for credentials in (None, Credentials("cam", "not-the-password"), creds("nobody", "x" * 9)):
             with pytest.raises(zenoh.ZError):
@@ -107,7 +114,7 @@ def test_a_session_without_or_with_wrong_credentials_is_refused(users_file) -> N
 
 
 def test_only_trackers_publish_joints_and_only_the_service_reads_them(users_file) -> None:
-    policy = AccessPolicy(users_file, services=["svc"], trackers=["cam"])
+    policy = AccessPolicy(users_file, services=["svc"], trackers=TRACKERS)
     with network(policy) as (endpoint, _, heard):
         with client(endpoint, creds("op")) as operator, client(endpoint, creds("cam")) as tracker:
             spied = Heard()
@@ -126,7 +133,7 @@ def test_only_trackers_publish_joints_and_only_the_service_reads_them(users_file
 
 
 def test_only_the_service_publishes_and_answers_for_behaviours(users_file) -> None:
-    policy = AccessPolicy(users_file, services=["svc"], trackers=["cam"])
+    policy = AccessPolicy(users_file, services=["svc"], trackers=TRACKERS)
     with network(policy) as (endpoint, service, _):
         with client(endpoint, creds("op")) as forger, client(endpoint, creds("cam")) as reader:
             seen = Heard()
@@ -154,7 +161,7 @@ def test_only_the_service_publishes_and_answers_for_behaviours(users_file) -> No
     ids=["everyone authenticated", "a named group"],
 )
 def test_the_stop_is_open_to_the_chosen_group(users_file, stop, may_stop) -> None:
-    policy = AccessPolicy(users_file, services=["svc"], trackers=["cam"], stop=stop)
+    policy = AccessPolicy(users_file, services=["svc"], trackers=TRACKERS, stop=stop)
     with network(policy) as (endpoint, _, heard):
         for user in ("cam", "op"):
             with client(endpoint, creds(user)) as session:
@@ -168,7 +175,7 @@ def test_the_stop_is_open_to_the_chosen_group(users_file, stop, may_stop) -> Non
 def test_a_listening_service_enforces_the_policy_itself(users_file) -> None:
     """No router: the service listens (peer mode) and trackers connect to it directly."""
     endpoint = loopback_endpoint()
-    policy = AccessPolicy(users_file, services=["svc"], trackers=["cam"])
+    policy = AccessPolicy(users_file, services=["svc"], trackers=TRACKERS)
     heard = Heard()
     config = make_config("peer", [endpoint], credentials=creds("svc"), policy=policy)
     with zenoh.open(config) as service, service.declare_subscriber(keys.ALL_JOINTS, heard):
@@ -188,7 +195,7 @@ def test_listening_beyond_loopback_needs_a_policy(users_file) -> None:
         assert not is_loopback(endpoint)
         with pytest.raises(ValueError, match="without Zenoh credentials"):
             make_config("peer", [endpoint])
-        check_listen([endpoint], AccessPolicy(users_file, services=["svc"], trackers=["cam"]))
+        check_listen([endpoint], AccessPolicy(users_file, services=["svc"], trackers=TRACKERS))
     for endpoint in ("tcp/127.0.0.1:7447", "tcp/[::1]:7447", "tcp/localhost:7447",
                      "udp/127.0.0.2:7447#iface=lo"):  # fmt: skip
         assert is_loopback(endpoint)
@@ -197,9 +204,13 @@ def test_listening_beyond_loopback_needs_a_policy(users_file) -> None:
 
 def test_policies_and_credentials_are_checked(users_file, tmp_path) -> None:
     with pytest.raises(ValueError, match="no user 'nobody'"):
-        AccessPolicy(users_file, services=["svc"], trackers=["nobody"])
+        AccessPolicy(users_file, services=["svc"], trackers={"nobody": ["alice"]})
+    with pytest.raises(ValueError, match="say which users"):
+        AccessPolicy(users_file, services=["svc"], trackers=["cam"])  # a bare tracker login
+    with pytest.raises(ValueError, match="is not a user id"):
+        AccessPolicy(users_file, services=["svc"], trackers={"cam": ["al*ce"]})
     with pytest.raises(ValueError, match="nobody could stop"):
-        AccessPolicy(users_file, services=["svc"], trackers=["cam"], stop=[])
+        AccessPolicy(users_file, services=["svc"], trackers=TRACKERS, stop=[])
     with pytest.raises(ValueError, match="at least 8"):
         Credentials("cam", "short")
     bad = tmp_path / "bad.txt"
@@ -208,4 +219,75 @@ def test_policies_and_credentials_are_checked(users_file, tmp_path) -> None:
         read_users(bad)
     assert "tracker-secret" not in repr(creds("cam"))
     with pytest.raises(ValueError, match="users file"):
-        AccessPolicy(tmp_path / "missing.txt", services=["svc"], trackers=["cam"])
+        AccessPolicy(tmp_path / "missing.txt", services=["svc"], trackers=TRACKERS)
+
+
+# -- issue 19: each login bound to its own people ------------------------------------------
+
+
+def test_a_tracker_publishes_only_its_own_users_joints_and_views(users_file) -> None:
+    """Findings 1 and 8: tracker ``bob-cam`` on ``pantomime/alice/joints`` flew alice's drone
+    (a take-off "from alice"), and his JPEG on ``pantomime/alice/view`` was served as hers."""
+    policy = AccessPolicy(users_file, services=["svc"], trackers=TRACKERS)
+    with network(policy) as (endpoint, service, heard):
+        stack = ExitStack()
+        with stack:
+            stack.enter_context(service.declare_subscriber(keys.ALL_VIEWS, heard))
+            bob = stack.enter_context(client(endpoint, creds("bob-cam")))
+            alice = stack.enter_context(client(endpoint, creds("cam")))
+            forged = bob.declare_publisher(JOINTS)
+            assert poll_until(lambda: forged.matching_status.matching, 5)  # it sees a listener
+            forged.put(b"bob as alice")
+            bob.put(keys.view("alice"), b"\xff\xd8\xff bob's picture")
+            bob.put(keys.joints("bob"), b"bob as bob")
+            assert answers(bob) == [b"real"]  # everything bob put has reached the router
+            alice.put(JOINTS, b"alice")
+            alice.put(keys.view("alice"), b"\xff\xd8\xff alice's picture")
+            assert poll_until(lambda: heard.of(keys.view("alice")), 5)
+            assert heard.of(JOINTS) == [b"alice"]
+            assert heard.of(keys.view("alice")) == [b"\xff\xd8\xff alice's picture"]
+            assert heard.of(keys.joints("bob")) == [b"bob as bob"]
+            forged.undeclare()
+
+
+def test_a_tracker_granted_a_prefix_publishes_every_user_under_it_only(users_file) -> None:
+    policy = AccessPolicy(users_file, services=["svc"], trackers={"cam": ["lab-*"]})
+    with network(policy) as (endpoint, _, heard):
+        with client(endpoint, creds("cam")) as tracker:
+            for user in ("lab-1", "lab-22", "alice", "la"):
+                tracker.put(keys.joints(user), user.encode())
+            assert answers(tracker) == [b"real"]
+            assert poll_until(lambda: heard.of(keys.joints("lab-22")), 5)
+            assert set(heard.samples) == {keys.joints("lab-1"), keys.joints("lab-22")}
+    assert policy.owner("lab-7") == "cam" and policy.owner("alice") == ""
+
+
+def test_a_service_login_reads_and_speaks_for_its_own_users_only(users_file) -> None:
+    """Finding 9: one secret for every service: a service login used from another host read
+    every joint frame, published behaviours others received and answered the query."""
+    policy = AccessPolicy(
+        users_file, services={"svc": ["alice"], "svc-b": ["bob"]}, trackers=TRACKERS
+    )
+    with network(policy) as (endpoint, _, heard):
+        with ExitStack() as stack:
+            thief = stack.enter_context(client(endpoint, creds("svc-b")))
+            stolen = Heard()
+            stack.enter_context(thief.declare_subscriber(keys.ALL_JOINTS, stolen))
+            forge = lambda q: q.reply(BEHAVIOUR, b"forged")  # noqa: E731
+            stack.enter_context(thief.declare_queryable(keys.ALL_BEHAVIOURS, forge))
+            reader = stack.enter_context(client(endpoint, creds("op")))
+            seen = Heard()
+            stack.enter_context(reader.declare_subscriber(keys.ALL_BEHAVIOURS, seen))
+            alice = stack.enter_context(client(endpoint, creds("cam")))
+            bob = stack.enter_context(client(endpoint, creds("bob-cam")))
+            time.sleep(0.5)  # the declarations reach the router
+            alice.put(JOINTS, b"alice's pose")
+            bob.put(keys.joints("bob"), b"bob's pose")
+            thief.put(BEHAVIOUR, b"forged behaviour")
+            thief.put(keys.behaviour("bob"), b"bob's behaviour")
+            assert poll_until(lambda: stolen.of(keys.joints("bob")), 5)
+            assert poll_until(lambda: heard.of(JOINTS), 5)
+            assert poll_until(lambda: seen.of(keys.behaviour("bob")), 5)
+            for _ in range(3):
+                assert answers(reader) == [b"real"]  # never the thief's answer for alice
+            assert stolen.of(JOINTS) == [] and seen.of(BEHAVIOUR) == []

@@ -116,7 +116,7 @@ def _without_comments(text: str) -> str:
 def test_the_router_config_is_the_policy_pantomime_writes(tmp_path) -> None:
     users = tmp_path / "users"
     users.write_text("".join(f"{u}:{p}\n" for u, p in PASSWORDS.items()))
-    policy = AccessPolicy(users, services=("pantomime",), trackers=("tracker",))
+    policy = AccessPolicy(users, services=("pantomime",), trackers={"tracker": ["alice"]})
     expected = zenohd_config(["tcp/0.0.0.0:7447"], policy, "/run/secrets/zenoh-users")
     committed = json.loads(_without_comments((DOCKER / "zenohd.json5").read_text()))
     assert committed == expected, "regenerate docker/zenohd.json5 (docker/README.md)"
@@ -173,7 +173,7 @@ def test_the_three_roles_find_each_other_as_separate_processes(compose, tmp_path
     # The router: compose runs zenohd with docker/zenohd.json5, here the same policy runs in
     # pantomime's Python router.
     router = ["router", "--listen", f"tcp/127.0.0.1:{ports[7447]}", "--users-file", str(users),
-              "--services", "pantomime", "--trackers", "tracker"]  # fmt: skip
+              "--services", "pantomime", "--trackers", "tracker=alice"]  # fmt: skip
 
     def role(name: str) -> list[str]:
         argv = [_localised(part, ports) for part in command(compose, name)]

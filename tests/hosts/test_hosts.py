@@ -53,7 +53,9 @@ PASSWORDS = {
     "pantomime2": "service2-password",
     "tracker": "tracker-password",
     "operator": "operator-password",
+    "bob-cam": "bob-tracker-password",
 }
+TRACKERS = {"tracker": ["alice"], "bob-cam": ["bob"]}  # each tracker login its own people
 ZENOH, REST, MAVLINK = 7447, 8000, 14540
 
 
@@ -85,7 +87,7 @@ class Deployment:
 
     def start_router(self) -> None:
         listen = [self.router_endpoint]
-        policy = AccessPolicy(self.users, ("pantomime", "pantomime2"), ("tracker",))
+        policy = AccessPolicy(self.users, ("pantomime", "pantomime2"), TRACKERS)
         binary = zenohd_binary()
         if binary:
             config = self.tmp / "zenohd.json5"
@@ -94,7 +96,7 @@ class Deployment:
         else:
             argv = [sys.executable, "-m", "cli", "router", "--listen", listen[0],
                     "--users-file", str(self.users), "--services", "pantomime,pantomime2",
-                    "--trackers", "tracker"]  # fmt: skip
+                    "--trackers", "tracker=alice", "--trackers", "bob-cam=bob"]  # fmt: skip
         self.router = self.net.start("router", argv, self.log("router"))
         assert poll_until(lambda: reachable(self.addr["router"], ZENOH), 30), self.tail("router")
 

@@ -9,6 +9,7 @@ network without credentials.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import os
 import subprocess
 import sys
@@ -61,7 +62,7 @@ def test_only_a_credentialed_tracker_reaches_the_service(model, users_file):
             zenoh_listen=[endpoint],
             zenoh_users_file=users_file,
             zenoh_services=["pantomime"],
-            zenoh_trackers=["cam"],
+            zenoh_trackers={"cam": ["alice"]},
         )
         async with serving(settings, **model) as (service, _):
             loop = asyncio.get_running_loop()
@@ -117,4 +118,54 @@ def test_settings_never_print_the_password(users_file):
     )
     assert "service-secret" not in repr(settings) and "service-secret" not in str(settings)
     assert settings.zenoh_credentials() == Credentials("pantomime", "service-secret")
-    assert settings.zenoh_policy().services == ("pantomime",)  # the service's own user
+    assert settings.zenoh_policy().services == {"pantomime": ("*",)}  # its own user, everyone
+
+
+TRACKER_PASSWORDS = {"alice-cam": "alice-tracker-pw", "bob-cam": "bob-tracker-pw"}
+
+
+@pytest.mark.parametrize("through", ["peer", "router"])
+def test_a_tracker_cannot_fly_another_users_drone(model, tmp_path, through):
+    """Finding 1: with alice in control and gestures on, tracker ``bob-cam`` put a take-off
+    mime on ``pantomime/alice/joints``: the service made a take-off "from alice" (the
+    vehicle climbed to 2.2 m), in peer mode and through ``pantomime router``."""
+    from contract.session import AccessPolicy
+    from tracker.publish import publish_tracks
+    from tracker.scripted_mime import scripted_session
+
+    users = tmp_path / "users.txt"
+    users.write_text("".join(f"{u}:{p}\n" for u, p in {**PASSWORDS, **TRACKER_PASSWORDS}.items()))
+    trackers = {"alice-cam": ["alice"], "bob-cam": ["bob"]}
+    endpoint = loopback_endpoint()
+    track, _ = scripted_session(("take_off",), idle=(0.5, 0.6), random_state=2)
+
+    def bob_mimes(at: str) -> int:
+        creds = Credentials("bob-cam", TRACKER_PASSWORDS["bob-cam"])
+        with zenoh.open(make_config("client", connect=[at], credentials=creds)) as session:
+            return publish_tracks(session, "alice", [track], speed=0, wait_for_subscriber_s=5)
+
+    async def scenario():
+        values = dict(port=0, drone_url=None, gesture_control=True, zenoh_trackers=trackers)
+        if through == "peer":
+            settings = ServiceSettings(
+                **values, zenoh_listen=[endpoint], zenoh_users_file=users,
+                zenoh_services=["pantomime"],
+            )  # fmt: skip
+        else:
+            settings = ServiceSettings(
+                **values, zenoh_mode="client", zenoh_listen=[], zenoh_connect=[endpoint],
+                zenoh_user="pantomime", zenoh_password=PASSWORDS["pantomime"],
+            )  # fmt: skip
+        policy = AccessPolicy(users, ["pantomime"], trackers)
+        with contextlib.ExitStack() as stack:
+            if through == "router":
+                stack.enter_context(zenoh.open(make_config("router", [endpoint], policy=policy)))
+            async with serving(settings, **model) as (service, _):
+                service.gate.take_control("alice")
+                await asyncio.get_running_loop().run_in_executor(None, bob_mimes, endpoint)
+                await asyncio.sleep(0.5)
+                return service.hub.metrics.frames_in, list(service.intents)
+
+    frames_in, intents = asyncio.run(scenario())
+    assert frames_in == 0  # not one of bob's frames reached the service
+    assert not [i for i in intents if i["action"] == "take_off"]

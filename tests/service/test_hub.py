@@ -49,11 +49,13 @@ def test_bad_frames_are_counted_and_the_stream_goes_on(model) -> None:
 
 
 def test_the_hub_refuses_users_beyond_its_limit(model) -> None:
-    hub = StreamHub(*model, max_users=2)
-    for user in ("a", "b", "c"):
-        hub.ingest(user, still(0.0))
+    clock = Clock()
+    hub = StreamHub(*model, max_users=2, clock=clock)
+    stream(hub, "a", clock, 0.0, 1.0)
+    stream(hub, "b", clock, 0.0, 1.0)  # two live streams (30 frames a second)
+    hub.ingest("c", still(0.0))
     assert hub.users() == ["a", "b"]
-    assert "more than 2 users" in hub.metrics.last_error
+    assert "no room (2 users" in hub.metrics.last_error
 
 
 def test_the_tracked_user_position_is_offered_only_while_fresh(model) -> None:
@@ -152,30 +154,18 @@ def test_silent_users_are_forgotten_so_junk_names_cannot_keep_pilots_out(model):
     hub = StreamHub(*model, max_users=4, user_timeout_s=10.0, clock=clock)
     for junk in ("junk0", "junk1", "junk2", "junk3"):  # published once, never again
         hub.ingest(junk, still(0.0))
-    hub.ingest("alice", still(0.0))
-    assert hub.users() == ["junk0", "junk1", "junk2", "junk3"]
-    assert hub.metrics.dropped_by_kind == {"capacity": 1}
     clock.now += 5.0
     hub.ingest("junk0", still(5.0))  # junk0 is still alive
-    clock.now += 6.0  # the other three have been silent for 11 s
-    hub.ingest("alice", still(0.0))
+    hub.ingest("alice", still(0.0))  # a newcomer displaces the weakest (junk1: one frame)
+    assert hub.users() == ["alice", "junk0", "junk2", "junk3"]
+    clock.now += 6.0  # junk2 and junk3 have been silent for 11 s
+    hub.ingest("alice", still(6.0))
     hub.ingest("bob", still(0.0))
     assert hub.users() == ["alice", "bob", "junk0"]
     assert hub.metrics.users_evicted == 3
     clock.now += 20.0
     assert hub.evict_idle() == ["alice", "bob", "junk0"] and hub.users() == []
     assert hub.seconds_since_frame("alice") == float("inf")  # forgotten counts as stalled
-    assert counters_add_up(hub)
-
-
-def test_a_tracker_that_restarts_its_clock_is_taken_back_after_the_timeout(model):
-    clock = Clock()
-    hub = StreamHub(*model, user_timeout_s=10.0, clock=clock)
-    stream(hub, "alice", clock, 500.0, 1.0)
-    stream(hub, "alice", clock, 0.0, 10.5)  # restarted at 0: late until the stream times out
-    assert hub.metrics.rejected_by_reason["late"] == 300
-    assert hub.current("alice") is None or hub.current("alice").time < 11.0
-    assert hub.metrics.users_evicted == 1 and hub.metrics.frames_accepted == 30 + 15
     assert counters_add_up(hub)
 
 
@@ -219,3 +209,133 @@ def test_a_decoder_exception_of_any_kind_is_counted_not_raised(model, monkeypatc
     assert hub.ingest("alice", b"{}") is None
     assert hub.metrics.dropped_by_kind == {"payload": 1}
     assert "RecursionError" in hub.metrics.last_error and counters_add_up(hub)
+
+
+# -- issue 19: a user's clock that outliers and other trackers cannot move -----------------
+
+
+def mime_frames(behaviour: str, start: float, fps: float = 30.0, seconds: float = 6.0):
+    """A scripted person miming ``behaviour``: (tracker time, payload) at ``fps``."""
+    track, _ = scripted_session((behaviour,), random_state=3)
+    n = min(track.n_frames, int(seconds * fps))
+    return [(start + i / fps, encode_frame(start + i / fps, track.positions[i])) for i in range(n)]
+
+
+def test_a_frame_far_in_the_past_on_a_fresh_stream_locks_nobody_out(model):
+    """Finding 2a: one frame at t = -1e12 first, then one every 5 s, while alice streams."""
+    clock = Clock()
+    hub = StreamHub(*model, clock=clock)
+    hub.ingest("alice", still(-1e12))
+    rejected = 0
+    for i in range(30 * 30):  # 30 s of alice at 30 frames a second
+        clock.now += 1 / 30
+        if i % 150 == 0:
+            hub.ingest("alice", still(-1e12 + 5.0 * (i // 150 + 1)))
+        before = hub.metrics.frames_rejected
+        hub.ingest("alice", still(100.0 + i / 30))
+        rejected += hub.metrics.frames_rejected > before
+    assert rejected <= 3  # the few frames that confirm the new clock at most
+    assert hub.seconds_since_frame("alice") == pytest.approx(0.0)
+    assert counters_add_up(hub)
+
+
+def test_frames_stamped_seconds_ahead_never_ratchet_a_live_stream(model):
+    """Finding 2b: 12 frames at the stream's clock + 4.9 s over 6 s, amid the real frames."""
+    clock = Clock()
+    hub = StreamHub(*model, clock=clock)
+    stream(hub, "alice", clock, 0.0, 1.0)
+    real_rejected = 0
+    for i in range(180):
+        clock.now += 1 / 30
+        t = 1.0 + i / 30
+        if i % 15 == 0 and i < 180:
+            hub.ingest("alice", still(t + 4.9))
+        before = hub.metrics.frames_rejected
+        hub.ingest("alice", still(t))
+        real_rejected += hub.metrics.frames_rejected > before
+    assert real_rejected == 0
+    assert hub.metrics.rejected_by_reason.get("ahead") == 12
+    assert counters_add_up(hub)
+
+
+def test_a_tracker_clock_jumping_back_is_followed_within_a_few_frames(model):
+    """Finding 2c: the tracker's clock steps back 100 s (a restart): was 10.2 s locked out."""
+    clock = Clock()
+    hub = StreamHub(*model, clock=clock)
+    stream(hub, "alice", clock, 500.0, 2.0)
+    stream(hub, "alice", clock, 400.0, 2.0)
+    assert hub.metrics.rejected_by_reason.get("late", 0) <= 3
+    assert hub.current("alice") is None or hub.current("alice").time < 500.0
+    assert hub.seconds_since_frame("alice") == pytest.approx(0.0)
+    assert counters_add_up(hub)
+
+
+def test_another_trackers_frames_ahead_of_a_live_stream_never_fly(model):
+    """Finding 1b, at the hub: while alice hovers, bob puts a take-off mime on her key stamped
+    4 s ahead of her clock, frame for frame with hers."""
+    clock = Clock()
+    hub = StreamHub(*model, clock=clock)
+    alice = mime_frames("hover", 0.0, seconds=8.0)
+    bob = mime_frames("take_off", 4.0, seconds=8.0)
+    decisions = []
+    pairs = list(zip(alice, bob, strict=False))
+    for (_, mine), (_, his) in pairs:
+        clock.now += 1 / 30
+        decisions.append(hub.ingest("alice", mine))
+        decisions.append(hub.ingest("alice", his))
+    made = [d for d in decisions if d is not None]
+    assert made and all(d.behaviour != "take_off" for d in made)
+    assert hub.metrics.frames_accepted == len(pairs)  # every one of alice's, none of bob's
+    assert counters_add_up(hub)
+
+
+def flood(hub, clock, seconds: float, pilot: str | None, pilot_start: float, keys: int = 1000):
+    """``keys`` junk users at 300 puts a second in rotation; a pilot at 30 frames a second
+    from ``pilot_start`` (wall seconds into the flood). Returns the pilot's accepted frames."""
+    accepted = 0
+    for step in range(int(seconds * 300)):
+        clock.now += 1 / 300
+        hub.ingest(f"junk{step % keys}", still(step / 300))
+        elapsed = step / 300
+        if pilot is not None and elapsed >= pilot_start and step % 10 == 0:
+            before = hub.metrics.frames_accepted
+            hub.ingest(pilot, still(elapsed))
+            accepted += hub.metrics.frames_accepted > before
+    return accepted
+
+
+def test_a_key_flood_cannot_keep_a_new_pilot_out(model):
+    """Finding 3: 1,000 user keys at 300 puts/s kept 16 alive and a pilot who started after
+    them was never admitted. One pool (no access policy): a user's frame rate keeps it in."""
+    clock = Clock()
+    hub = StreamHub(*model, max_users=16, clock=clock)
+    accepted = flood(hub, clock, 10.0, "alice", pilot_start=5.0)
+    assert accepted >= 0.9 * 150 and "alice" in hub.users()
+
+
+def test_one_tracker_cannot_exhaust_the_users_of_another(model):
+    """Finding 3 with trackers known (``owner``): bob's tracker may publish any user, alice's
+    only alice; bob's flood fills his own quota and never alice's slot."""
+    clock = Clock()
+    owner = {"alice": "alice-cam"}.get
+    hub = StreamHub(
+        *model, max_users=16, max_users_per_tracker=8, clock=clock,
+        owner=lambda user: owner(user) or "bob-cam",
+    )  # fmt: skip
+    flood(hub, clock, 3.0, None, 0.0)
+    assert len(hub.users()) == 8  # bob's quota
+    accepted = flood(hub, clock, 3.0, "alice", pilot_start=0.0)
+    assert accepted == 90 and "alice" in hub.users()
+
+
+def test_a_pilot_in_control_is_never_evicted(model):
+    clock = Clock()
+    hub = StreamHub(*model, max_users=4, clock=clock, controller=lambda: "alice")
+    hub.ingest("alice", still(0.0))
+    clock.now += 5.0  # alice quiet for 5 s (under the 10 s timeout), junk at full rate
+    for step in range(3000):
+        clock.now += 1 / 3000
+        hub.ingest(f"junk{step % 50}", still(step / 300))
+        for _ in range(30):
+            hub.ingest(f"junk{step % 50}", still(step / 300 + _ / 1000))
+    assert "alice" in hub.users()

@@ -13,6 +13,7 @@ import pytest
 zenoh = pytest.importorskip("zenoh")
 
 from contract import keys  # noqa: E402
+from contract.payload import encode_frame  # noqa: E402
 from contract.session import make_config  # noqa: E402
 from recogniser.joints import JOINTS  # noqa: E402
 from service.main import serving  # noqa: E402
@@ -117,6 +118,9 @@ def test_an_annotated_frame_is_kept_served_and_announced(model):
                     with zenoh.open(make_config(connect=[endpoint])) as tracker:
                         view = tracker.declare_publisher(keys.view("frank"))
                         assert wait_for_subscriber(view, 10.0)
+                        view.put(jpeg)  # frank is not tracked yet: a view of nobody, dropped
+                        tracker.put(keys.joints("frank"), encode_frame(0.0, np.zeros((11, 3))))
+                        assert await poll_until_async(lambda: service.hub.users(), 5)
                         view.put(b"GIF89a not a jpeg")
                         view.put(b"\xff\xd8\xff" + bytes(keys.MAX_VIEW_BYTES))  # too large
                         view.put(jpeg)
@@ -131,7 +135,7 @@ def test_an_annotated_frame_is_kept_served_and_announced(model):
 
     events, metrics = asyncio.run(scenario())
     assert events[-1] == {"type": "view", "user": "frank", "sequence": 1, "bytes": len(jpeg)}
-    assert metrics["views_dropped"] == 2
+    assert metrics["views_dropped"] == 3
 
 
 def test_the_console_is_served_and_an_open_stream_does_not_hold_up_shutdown(model):
@@ -165,3 +169,40 @@ def test_an_event_with_a_non_finite_number_is_still_json_a_browser_reads():
     assert kind == "event: status"
     parsed = json.loads(data[len("data: ") :], parse_constant=pytest.fail)  # no NaN literal
     assert parsed["drone"] == {"battery_percent": None, "v": [1.0, None]}
+
+
+def test_a_flood_of_new_user_names_with_the_console_open_keeps_nothing_of_them(model):
+    """Finding 6: with one listener, every new user name left an entry in the skeleton
+    schedule (``_skeleton_due``) that was never pruned: +10.3 MB in 240 s of new names.
+    Now each per-user map holds the hub's users only, and forgets a user with the hub."""
+    endpoint = loopback_endpoint()
+    frame = encode_frame(0.0, np.zeros((len(JOINTS), 3)))
+
+    def flood():
+        with zenoh.open(make_config(connect=[endpoint])) as session:
+            publisher = session.declare_publisher(keys.joints("u0"))
+            assert wait_for_subscriber(publisher, 10)
+            for i in range(3000):
+                session.put(keys.joints(f"u{i}"), frame)
+                session.put(keys.view(f"u{i}"), b"\xff\xd8\xff" + bytes(10))
+            # a round trip after the puts: they have all been handled
+            list(session.get(keys.behaviour("u0"), timeout=5))
+
+    async def scenario():
+        async with serving(_settings(endpoint, max_users=4), **model) as (service, _):
+            queue = service.listen()
+            await asyncio.get_running_loop().run_in_executor(None, flood)
+            await poll_until_async(lambda: service.hub.metrics.frames_in >= 3000, 10)
+            await asyncio.sleep(0.5)  # a tick of the stream watcher has pruned
+            service.unlisten(queue)
+            return (
+                set(service.hub.users()),
+                set(service._skeleton_due),
+                set(service._view_due),
+                set(service._views),
+                set(service.gate._runs) | set(service.gate._last_reason),
+            )
+
+    users, skeletons, view_due, views, gate = asyncio.run(scenario())
+    assert len(users) <= 4
+    assert skeletons <= users and view_due <= users and views <= users and gate <= users
