@@ -209,7 +209,7 @@ class AccessPolicy:
 
     users_file: Path
     services: Grants | Sequence[str]
-    trackers: Grants
+    trackers: Grants | Sequence[str]  # a bare sequence is refused: say whose joints
     stop: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
@@ -267,7 +267,7 @@ class AccessPolicy:
         # that pass are each login's own users' (a rule on a wildcard key admits a
         # declaration only if the rule's keys include the whole of it).
         services: Grants = self.services  # type: ignore[assignment]
-        trackers: Grants = self.trackers
+        trackers: Grants = self.trackers  # type: ignore[assignment]  # made a mapping above
         for login, patterns in services.items():
             allow(
                 f"service-{login}",

@@ -1,12 +1,21 @@
 """REST for dashboards and operators (FastAPI; OpenAPI docs at ``/docs``), and the
 operator's console (``/console/``, :mod:`service.console`).
 
-Read-only endpoints are open; endpoints that change anything (take control, enable gesture
-control, land now) need ``Authorization: Bearer <token>`` with the configured token, and
-refuse every request when no token is configured. The stop needs no token: it only ever
-makes the drone safer (gesture control off, brake and hold; it never cancels a land), and
-whoever sees the drone misbehave must be able to stop it without looking for a token, as a
-put on the Zenoh stop key always could (``docs/safety.md``). The app is built by
+Reads (every GET but ``/health`` and the console's static files) need ``Authorization:
+Bearer <token>`` with the operator token or the read token whenever either is configured
+(people's skeletons and camera views are nobody else's business); with neither configured,
+which the settings allow on loopback only, they are open. Endpoints that change anything
+(take control, enable gesture control, land now) need the operator token, and refuse every
+request when no token is configured. ``GET /events`` streams are bounded: at most
+``max_event_streams`` at once and ``max_event_streams_per_client`` from one address (429
+beyond), so connections cannot multiply the work of every event. Every request passes the
+``Host`` and ``Origin`` checks of :mod:`service.web_guard` first.
+
+The stop needs no token: it only ever makes the drone safer (gesture control off, brake and
+hold; it never cancels a land), and whoever sees the drone misbehave must be able to stop it
+without looking for a token, as a put on the Zenoh stop key always could
+(``docs/safety.md``). A stop from another site's page is refused all the same
+(:mod:`service.web_guard` says why). The app is built by
 :func:`create_app` around a running :class:`service.runtime.Service`, never at import.
 
 Every handler is ``async``: it runs on the service's event loop, the one thread that may
@@ -43,6 +52,7 @@ from contract.payload import decision_to_dict
 from .console import ASSETS
 from .runtime import Service
 from .types import Action, Intent
+from .web_guard import WebGuard
 
 MAX_BODY_BYTES = 16 * 1024
 """Largest request body accepted (the biggest real one is ~80 bytes)."""
@@ -82,7 +92,12 @@ class ErrorBody(BaseModel):
 
 
 def _documented(*codes: int) -> dict[int | str, dict]:
-    why = {401: "Missing or wrong token", 404: "Not found", 503: "No control token configured"}
+    why = {
+        401: "Missing or wrong token",
+        404: "Not found",
+        429: "Too many event streams",
+        503: "No control token configured",
+    }
     return {code: {"model": ErrorBody, "description": why[code]} for code in codes}
 
 
@@ -113,25 +128,46 @@ async def _service(request: Request) -> Service:
 ServiceDep = Annotated[Service, Depends(_service)]
 
 
+def _bearer_is(authorization: str | None, *expected: str | None) -> bool:
+    """Whether the header carries one of the ``expected`` tokens (compared in constant time)."""
+    scheme, _, given = (authorization or "").partition(" ")
+    if scheme.lower() != "bearer":
+        return False
+    matches = [hmac.compare_digest(given.encode(), e.encode()) for e in expected if e]
+    return any(matches)
+
+
 async def require_token(
     service: ServiceDep, authorization: Annotated[str | None, Header()] = None
 ) -> str:
     expected = service.settings.token
     if not expected:
         raise HTTPException(503, "no control token is configured: control is disabled")
-    scheme, _, given = (authorization or "").partition(" ")
-    if scheme.lower() != "bearer" or not hmac.compare_digest(given.encode(), expected.encode()):
+    if not _bearer_is(authorization, expected):
         raise HTTPException(401, "missing or wrong bearer token", {"WWW-Authenticate": "Bearer"})
     return "rest"
 
 
+async def require_reader(
+    service: ServiceDep, authorization: Annotated[str | None, Header()] = None
+) -> None:
+    """The operator or the read token, whenever either is configured (module docstring)."""
+    s = service.settings
+    if (s.token or s.read_token) and not _bearer_is(authorization, s.token, s.read_token):
+        raise HTTPException(
+            401, "missing or wrong bearer token (the read or the operator token)",
+            {"WWW-Authenticate": "Bearer"},
+        )  # fmt: skip
+
+
 Operator = Annotated[str, Depends(require_token)]
 
-read = APIRouter(tags=["read"])
+open_ = APIRouter(tags=["read"])
+read = APIRouter(tags=["read"], dependencies=[Depends(require_reader)], responses=_documented(401))
 control = APIRouter(prefix="/control", tags=["control"], responses=_documented(401, 503))
 
 
-@read.get("/health")
+@open_.get("/health")
 async def health(service: ServiceDep) -> dict:
     drone = service.drone
     return {
@@ -231,12 +267,27 @@ def _finite(value: object) -> object:
     return value
 
 
-@read.get("/events")
+@read.get("/events", responses=_documented(429))
 async def events(request: Request, service: ServiceDep) -> StreamingResponse:
     """Server-sent events, live: first a ``hello`` (the state to start from), then
     decisions, intents, refusals, commands, status, skeletons and views
-    (:mod:`service.runtime` lists them; ``docs/console.md`` their fields)."""
+    (:mod:`service.runtime` lists them; ``docs/console.md`` their fields). At most
+    ``max_event_streams`` at once, ``max_event_streams_per_client`` from one address."""
+    client = request.client.host if request.client is not None else ""
+    streams: dict[str, int] = request.app.state.event_streams
+    s = service.settings
+    if sum(streams.values()) >= s.max_event_streams or (
+        streams.get(client, 0) >= s.max_event_streams_per_client
+    ):
+        raise HTTPException(429, "too many event streams open", {"Retry-After": "5"})
+    streams[client] = streams.get(client, 0) + 1
     queue = service.listen()
+
+    def closed() -> None:
+        service.unlisten(queue)
+        streams[client] -= 1
+        if not streams[client]:
+            del streams[client]
 
     async def stream():
         try:
@@ -252,12 +303,16 @@ async def events(request: Request, service: ServiceDep) -> StreamingResponse:
                     break
                 yield _sse(event)
         finally:
-            service.unlisten(queue)
+            closed()
 
-    return StreamingResponse(stream(), media_type="text/event-stream")
+    try:
+        return StreamingResponse(stream(), media_type="text/event-stream")
+    except BaseException:
+        closed()
+        raise
 
 
-@control.get("", responses={401: {}, 503: {}})
+@control.get("", responses={401: {}, 503: {}}, dependencies=[Depends(require_reader)])
 async def control_state(service: ServiceDep) -> dict:
     return _control(service)
 
@@ -306,6 +361,8 @@ def create_app(service: Service) -> FastAPI:
         version="1",
         max_body_size=MAX_BODY_BYTES,
         responses={
+            400: {"model": ErrorBody, "description": "Host not served (service.web_guard)"},
+            403: {"model": ErrorBody, "description": "Cross-origin request refused"},
             413: {"description": "Content Too Large (plain text)"},
             422: {"model": ValidationErrorBody, "description": "Validation Error"},
         },
@@ -313,6 +370,8 @@ def create_app(service: Service) -> FastAPI:
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(StarletteHTTPException, _http_error)
     app.state.service = service
+    app.state.event_streams = {}  # client address -> open /events streams
+    app.include_router(open_)
     app.include_router(read)
     app.include_router(control)
 
@@ -321,4 +380,8 @@ def create_app(service: Service) -> FastAPI:
         return RedirectResponse("/console/")
 
     app.mount("/console", StaticFiles(directory=ASSETS, html=True), name="console")
+    settings = service.settings
+    app.add_middleware(
+        WebGuard, allowed_hosts=settings.allowed_hosts, allowed_origins=settings.allowed_origins
+    )
     return app

@@ -47,7 +47,7 @@ from typing import Any
 from .frames import FieldFrame, Geo, Ned
 from .intent_order import admit
 from .types import Action, CommandRecord, DroneState, Intent
-from .vehicle_link import LinkError, VehicleLink
+from .vehicle_link import LinkError, VehicleIdentity, VehicleLink
 
 log = logging.getLogger(__name__)
 
@@ -56,6 +56,9 @@ log = logging.getLogger(__name__)
 BRAKE_LATENCY_S = 0.5
 BRAKE_DECELERATION = 2.5  # m/s^2
 STOP_NEAR_M = 2.0  # a stop is done when slow and this near where it was aimed
+STOP_AIM_MAX_M = 10.0
+"""The farthest a stop aims from the last good position (issue 19: a spoofed position 1 km
+away made the stop a reposition there); 4.5 m/s, pantomime's fastest, brakes in ~6 m."""
 _WAIT_FOR_LINK = (Action.LAND, Action.STOP, Action.HOVER)  # they wait for a lost link
 RETRY_S = 1.0  # a land, stop or hover that failed goes again after this
 LIVE_RETRIES = 5  # ... at most this many times while the link is up (unbounded while down)
@@ -103,6 +106,8 @@ class DroneSettings:
     height_tolerance_m: float = 0.3
     field_origin: Geo | None = None
     history: int = 200
+    identity: VehicleIdentity | None = None  # which vehicle, signing (service.mavlink_gate)
+    link_loss: tuple[str, int] | None = ("land", 5)  # the autopilot's failsafe, set at connect
 
     def __post_init__(self) -> None:
         for name in (
@@ -176,7 +181,13 @@ class Drone:
         self.url = url
         self.settings = settings if settings is not None else DroneSettings()
         self.on_command = on_command
-        self._link = VehicleLink(url, self.settings.command_timeout_s, self.settings.field_origin)
+        self._link = VehicleLink(
+            url,
+            self.settings.command_timeout_s,
+            self.settings.field_origin,
+            self.settings.identity,
+            self.settings.link_loss,
+        )
         self._state = self._link.state
         self._records: deque[CommandRecord] = deque(maxlen=self.settings.history)
         self._started = False
@@ -542,7 +553,9 @@ class Drone:
             return position
         vn, ve, _ = velocity
         reach = BRAKE_LATENCY_S + math.hypot(vn, ve) / (2 * BRAKE_DECELERATION)  # seconds of v
-        return FieldFrame(position).to_global((vn * reach, ve * reach, 0.0))
+        rest = FieldFrame(position).to_global((vn * reach, ve * reach, 0.0))
+        # A stop never aims far from the last good position, whatever telemetry says
+        return self._link.near_last_good(rest, STOP_AIM_MAX_M)
 
     async def _call(self, name: str, fn: Callable[[Any], Awaitable[Any]]) -> Any:
         try:

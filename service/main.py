@@ -81,6 +81,9 @@ async def main(settings: ServiceSettings, stop: asyncio.Event | None = None) -> 
         )
         await stop.wait()
         log.info("stopping")
+        # Brake first, then go: the vehicle holds, and lands by its own failsafe once the
+        # service is gone (docs/safety.md, "When the service dies")
+        print(f"pantomime service: stopping: {await service.brake_before_exit()}", flush=True)
 
 
 def describe(error: ValidationError) -> str:

@@ -60,6 +60,7 @@ STATUS_HZ = 10.0  # status snapshots a second on the live stream (the console's 
 SKELETON_HZ = 10.0  # skeleton events a second per user (frames come at 30 a second)
 VIEW_HZ = 10.0  # annotated-frame notices a second per user, at most
 QUEUE_SIZE = 1000  # events a listener may lag behind before it loses the oldest
+BRAKE_ON_EXIT_S = 10.0  # the longest a stopping service waits for the drone's stop
 
 log = logging.getLogger(__name__)
 
@@ -107,6 +108,8 @@ class Service:
                     takeoff_height_m=settings.takeoff_height_m,
                     orbit_radius_m=settings.orbit_radius_m,
                     field_origin=settings.field_origin,
+                    identity=settings.vehicle_identity(),
+                    link_loss=settings.vehicle_link_loss(),
                 ),
                 on_command=self._command_done,
             )
@@ -209,6 +212,30 @@ class Service:
         intent = self.gate.stop(source)
         self._request(intent)
         return intent
+
+    async def brake_before_exit(self, timeout_s: float = BRAKE_ON_EXIT_S) -> str:
+        """The service is going (SIGTERM, SIGINT): stop the drone first, and return once the
+        stop is done or ``timeout_s`` has passed (its result, or why nothing was done).
+
+        A vehicle in the air is braked to a hold with the stop that always works (gesture
+        control off; a land under way goes on); then the autopilot's own link-loss failsafe
+        (set at connect) holds, then lands, once the service is gone. Issue 19: on SIGTERM
+        the service exited in 0.62 s and the drone flew on to its summon target.
+        """
+        drone = self.drone
+        if drone is None or not drone.state.connected or not drone.state.in_air:
+            return "nothing to stop: no vehicle in the air"
+        intent = self.stop("shutdown")
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            for record in reversed(drone.commands):
+                if record.intent is intent:
+                    log.info("stopping: the drone's stop %s (%.1f s)", record.result,
+                             record.duration_s)  # fmt: skip
+                    return record.result
+            await asyncio.sleep(0.05)
+        log.warning("stopping: the drone's stop not done within %.0f s", timeout_s)
+        return f"not done within {timeout_s:g} s"
 
     def request(self, intent: Intent) -> None:
         """An explicit command (e.g. REST "land now"), bypassing gestures but not logging."""

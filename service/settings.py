@@ -18,9 +18,10 @@ needs credentials, and the settings refuse to load without them:
   with the people each may publish (``zenoh_trackers = {cam1 = ["alice"]}``):
   :class:`contract.session.AccessPolicy` says what each may do;
 * REST beyond loopback needs ``token``;
-* MAVLink beyond loopback has no credentials to give (MAVSDK does not sign MAVLink), so it
-  needs ``vehicle_network_trusted = true``: anyone who can send to that port can pose as the
-  vehicle, so only on a link you trust (a radio link, a private network).
+* MAVLink beyond loopback needs ``vehicle_signing_key`` (MAVLink 2 signing, checked both
+  ways: :mod:`service.mavlink_gate`) or ``vehicle_network_trusted = true``: without signing,
+  anyone who can send to that port can pose as the vehicle, so only on a link you trust (a
+  radio link, a private network).
 
 Without a token, endpoints that change anything refuse every request.
 
@@ -46,7 +47,10 @@ from pydantic_settings import (
 )
 
 from contract.session import MIN_PASSWORD, AccessPolicy, Credentials, check_listen, owner_of
+from contract.signing import parse_key
 from recogniser.config import RecogniserConfig
+
+from .vehicle_link import VehicleIdentity
 
 
 def _strict_bool(value: Any) -> Any:
@@ -73,6 +77,13 @@ class ServiceSettings(BaseSettings):
     host: str = "127.0.0.1"
     port: int = Field(8000, ge=0, le=65535)
     token: str | None = Field(None, min_length=8, description="bearer token for control")
+    # Reads (every GET but /health and the console's files) need the operator token or this
+    # one whenever either is set; with neither (loopback only) they are open.
+    read_token: str | None = Field(None, min_length=8, description="bearer token for reads")
+    allowed_hosts: list[str] = Field(default_factory=list)  # Host names besides our own
+    allowed_origins: list[str] = Field(default_factory=list)  # another origin's console
+    max_event_streams: int = Field(32, ge=1)  # open GET /events at once...
+    max_event_streams_per_client: int = Field(4, ge=1)  # ... and from one address
     # Zenoh
     zenoh_mode: Literal["peer", "client", "router"] = "peer"
     zenoh_listen: list[str] = Field(default_factory=lambda: ["tcp/127.0.0.1:7447"])
@@ -96,6 +107,18 @@ class ServiceSettings(BaseSettings):
     # Drone (None: recognise only, fly nothing)
     drone_url: str | None = "udpin://127.0.0.1:14540"
     vehicle_network_trusted: StrictBool = False  # needed to listen for MAVLink beyond loopback
+    # Which vehicle the service locks on to (system None: 1; component None: any), and MAVLink 2
+    # signing: 64 hex digits (PANTOMIME_VEHICLE_SIGNING_KEY); then the vehicle's unsigned
+    # messages are refused unless vehicle_accept_unsigned (an autopilot that signs nothing)
+    vehicle_system_id: int | None = Field(None, ge=1, le=255)
+    vehicle_component_id: int | None = Field(None, ge=1, le=255)
+    vehicle_signing_key: SecretStr | None = None
+    vehicle_accept_unsigned: StrictBool = False
+    # What the autopilot does when it loses the service, set at connect (PX4 NAV_DLL_ACT,
+    # COM_DL_LOSS_T): "land" (PX4 holds COM_FAIL_ACT_T first), "hold", "return", or "off"
+    # (leave the vehicle's own setting)
+    vehicle_link_loss_action: Literal["land", "hold", "return", "off"] = "land"
+    vehicle_link_loss_s: int = Field(5, ge=1, le=300)
     takeoff_height_m: float = Field(3.0, gt=0)
     orbit_radius_m: float = Field(2.0, gt=0)
     # Safety gates (docs/safety.md)
@@ -119,21 +142,42 @@ class ServiceSettings(BaseSettings):
         if (self.zenoh_user is None) != (self.zenoh_password is None):
             raise ValueError("zenoh_user and zenoh_password go together")
         check_listen(self.zenoh_listen, self.zenoh_policy())
+        if self.read_token is not None and self.read_token == self.token:
+            raise ValueError("read_token must differ from token (a reader must not control)")
         if not _loopback_host(self.host) and not self.token:
             raise ValueError(
                 f"refusing to serve REST on {self.host} without a token: set token "
                 "(PANTOMIME_TOKEN, 8+ characters) or host = 127.0.0.1"
             )
+        if self.vehicle_signing_key is not None:
+            parse_key(self.vehicle_signing_key.get_secret_value())  # ValueError, key not shown
+        signed = self.vehicle_signing_key is not None and not self.vehicle_accept_unsigned
         vehicle_host = _udpin_host(self.drone_url)
-        if vehicle_host is not None and not _loopback_host(vehicle_host):
+        if vehicle_host is not None and not _loopback_host(vehicle_host) and not signed:
             if not self.vehicle_network_trusted:
                 raise ValueError(
                     f"refusing to listen for MAVLink on {vehicle_host} (drone_url "
                     f"{self.drone_url}): MAVLink is not authenticated, so anyone who can reach "
-                    "that port could pose as the vehicle. Use udpin://127.0.0.1:PORT, or set "
-                    "vehicle_network_trusted = true on a link you trust."
+                    "that port could pose as the vehicle. Use udpin://127.0.0.1:PORT, set "
+                    "vehicle_signing_key (MAVLink 2 signing), or set vehicle_network_trusted = "
+                    "true on a link you trust."
                 )
         return self
+
+    def vehicle_identity(self) -> VehicleIdentity:
+        """Which vehicle to lock on to, and the signing key (service.mavlink_gate)."""
+        key = self.vehicle_signing_key
+        return VehicleIdentity(
+            self.vehicle_system_id,
+            self.vehicle_component_id,
+            parse_key(key.get_secret_value()) if key is not None else None,
+            self.vehicle_accept_unsigned,
+        )
+
+    def vehicle_link_loss(self) -> tuple[str, int] | None:
+        if self.vehicle_link_loss_action == "off":
+            return None
+        return self.vehicle_link_loss_action, self.vehicle_link_loss_s
 
     def zenoh_credentials(self) -> Credentials | None:
         """What this service authenticates with when it connects (None: nothing)."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import json
 import shutil
 import socket
 import threading
@@ -126,12 +127,16 @@ async def console_page(
     profile: str | Path,
     viewport: tuple[int, int] = (1440, 1000),
     init_script: str | None = None,
+    token: str | None = None,
+    wait_for_hello: bool = True,
 ) -> AsyncIterator[tuple[Any, list[str]]]:
     """The operator's console of the service at ``url`` in a fresh headless Chromium
     (profile folder ``profile``), driven by Playwright; yields the page, once its stream
     has said hello, and the list its console errors and uncaught exceptions go to.
 
-    ``init_script`` runs in the page before its own scripts (a test's instrumentation).
+    ``init_script`` runs in the page before its own scripts (a test's instrumentation);
+    ``token`` is put in the page's token field first (the service's reads need one);
+    ``wait_for_hello=False`` yields the page before its stream has said hello.
     Raises RuntimeError if no Chromium is installed (``make browser``).
     """
     from playwright.async_api import async_playwright
@@ -152,10 +157,15 @@ async def console_page(
             errors: list[str] = []
             page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
             page.on("pageerror", lambda e: errors.append(f"uncaught: {e}"))
+            if token is not None:
+                await page.add_init_script(
+                    f"sessionStorage.setItem('pantomime-token', {json.dumps(token)})"
+                )
             if init_script is not None:
                 await page.add_init_script(init_script)
             await page.goto(f"{url}/console/")
-            await page.wait_for_function("() => window.pantomimeConsole?.hellos >= 1")
+            if wait_for_hello:
+                await page.wait_for_function("() => window.pantomimeConsole?.hellos >= 1")
             yield page, errors
         finally:
             await context.close()

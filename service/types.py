@@ -120,6 +120,13 @@ class DroneState:
     """Position north, east, down (m) from the field origin."""
     field_origin: tuple[float, float, float] | None = None
     """The field frame's origin: latitude, longitude (degrees), altitude AMSL (m)."""
+    vehicle: str | None = None
+    """Which vehicle the link is locked on to: ``"system 1 component 1 at 127.0.0.1:5000
+    (signed)"`` (:mod:`service.mavlink_gate`)."""
+    refused_messages: int = 0
+    """MAVLink messages refused: other systems or addresses, unsigned, impossible jumps."""
+    link_loss_failsafe: str = ""
+    """What the autopilot does when it loses the service (set at connect), or why not set."""
 
 
 @dataclass(frozen=True)

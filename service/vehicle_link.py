@@ -16,6 +16,17 @@ touches them) and offers three things to :mod:`service.drone`:
 The link heals itself: MAVSDK keeps listening on the URL; when the vehicle's heartbeats stop
 (MAVSDK notices ~3 s later) ``state.connected`` turns False, and True again when the same
 system is heard again.
+
+What comes from the vehicle is checked twice (issue 19, finding 4): UDP links go through
+:class:`service.mavlink_gate.VehicleGate` (one vehicle locked on to by system, component
+and address; MAVLink 2 signing when keyed), and positions that no vehicle can reach from the
+last good one (faster than :data:`MAX_SPEED_M_S`) are refused (:class:`PlausibleTrack`), so
+``global_position`` is always the last good one and a stop aims near it
+(:meth:`VehicleLink.near_last_good`).
+
+At connect the autopilot's own failsafe for losing the service is set (PX4's ``NAV_DLL_ACT``
+and ``COM_DL_LOSS_T``; the simulator speaks them too): if the service dies (SIGKILL) or its
+link goes, the vehicle holds, then lands (``docs/safety.md``).
 """
 
 from __future__ import annotations
@@ -25,13 +36,50 @@ import logging
 import math
 import time
 from collections.abc import AsyncIterator, Awaitable, Callable
+from dataclasses import dataclass, field
 from types import SimpleNamespace
 from typing import Any
 
 from .frames import FieldFrame, Geo
+from .mavlink_gate import VehicleGate, gated
 from .types import DroneState
 
 log = logging.getLogger(__name__)
+
+MAX_SPEED_M_S = 30.0
+"""Faster than any multirotor this service flies (PX4's MPC_XY_VEL_MAX is 12 m/s): a
+position further from the last good one than this speed allows (plus
+:data:`JUMP_SLACK_M`) is refused."""
+JUMP_SLACK_M = 3.0
+TRUST_AFTER_S = 3.0
+"""Positions refused this long in a row are taken as the vehicle's (its estimator was
+reset); until then the last good one stands."""
+LINK_LOSS_ACTIONS = {"hold": 1, "return": 2, "land": 3}
+"""PX4's NAV_DLL_ACT values."""
+
+
+class PlausibleTrack:
+    """Whether each new position is one the vehicle can have reached from the last good one:
+    ``accept(moved_m, now)`` with the metres from the last accepted position."""
+
+    def __init__(self) -> None:
+        self.last_time: float | None = None
+        self.refusing_since: float | None = None
+        self.refused = 0
+
+    def accept(self, moved_m: float, now: float) -> bool:
+        if self.last_time is not None:
+            reach = JUMP_SLACK_M + MAX_SPEED_M_S * max(0.0, now - self.last_time)
+            if not moved_m <= reach:  # NaN too
+                if self.refusing_since is None:
+                    self.refusing_since = now
+                if not math.isfinite(moved_m) or now - self.refusing_since < TRUST_AFTER_S:
+                    self.refused += 1
+                    return False
+                log.warning("drone: position jumped %.0f m and stayed: taken as the vehicle's",
+                            moved_m)  # fmt: skip
+        self.last_time, self.refusing_since = now, None
+        return True
 
 
 class LinkError(Exception):
@@ -43,6 +91,7 @@ def load_mavsdk() -> SimpleNamespace:
     # importable by the pure safety gate (service.safety) without it.
     from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkError
     from mavsdk.asyncio.plugins.action import ActionAsync, OrbitYawBehavior
+    from mavsdk.asyncio.plugins.param import ParamAsync
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
     return SimpleNamespace(
@@ -52,8 +101,19 @@ def load_mavsdk() -> SimpleNamespace:
         MavsdkError=MavsdkError,
         ActionAsync=ActionAsync,
         OrbitYawBehavior=OrbitYawBehavior,
+        ParamAsync=ParamAsync,
         TelemetryAsync=TelemetryAsync,
     )
+
+
+@dataclass(frozen=True)
+class VehicleIdentity:
+    """Which vehicle the link locks on to, and how it proves it (``service.mavlink_gate``)."""
+
+    system_id: int | None = None
+    component_id: int | None = None
+    signing_key: bytes | None = field(default=None, repr=False)
+    accept_unsigned: bool = False
 
 
 class VehicleLink:
@@ -67,10 +127,28 @@ class VehicleLink:
         Longest wait for one call (MAVSDK itself gives up after ~2 s without an ACK).
     field_origin : tuple of float, optional
         The field frame's origin (:mod:`service.frames`); default: the first home reported.
+    identity : VehicleIdentity, optional
+        Which vehicle to lock on to and the signing key (:mod:`service.mavlink_gate`).
+    link_loss : tuple of (str, int), optional
+        The autopilot's failsafe for losing the service, set at connect: the action
+        (``"land"``, ``"hold"``, ``"return"``) and seconds; None leaves it as it is.
     """
 
-    def __init__(self, url: str, command_timeout_s: float, field_origin: Geo | None = None):
+    def __init__(
+        self,
+        url: str,
+        command_timeout_s: float,
+        field_origin: Geo | None = None,
+        identity: VehicleIdentity | None = None,
+        link_loss: tuple[str, int] | None = ("land", 5),
+    ):
         self.url = url
+        self.identity = identity or VehicleIdentity()
+        self.link_loss = link_loss
+        if link_loss is not None and link_loss[0] not in LINK_LOSS_ACTIONS:
+            raise ValueError(f"link-loss action must be one of {sorted(LINK_LOSS_ACTIONS)}")
+        self.gate: VehicleGate | None = None
+        self._tracks = (PlausibleTrack(), PlausibleTrack())  # global, local positions
         self.command_timeout_s = command_timeout_s
         self.state = DroneState()
         self.field: FieldFrame | None = None
@@ -108,9 +186,26 @@ class VehicleLink:
         self._call_lock = asyncio.Lock()
         config = m.Configuration.create_with_component_type(m.ComponentType.GROUND_STATION)
         self._mavsdk = m.Mavsdk(config)
+        ident = self.identity
         try:
-            await self._mavsdk.add_any_connection(self.url)
-        except m.MavsdkError as error:
+            if gated(self.url):
+                self.gate = VehicleGate(
+                    self.url, ident.system_id, ident.component_id, ident.signing_key,
+                    ident.accept_unsigned,
+                )  # fmt: skip
+                await self._mavsdk.add_any_connection("raw://")
+                # The asyncio wrapper does not offer the raw-bytes calls; the Mavsdk it wraps does
+                raw = self._mavsdk._mavsdk
+                self.gate.start(raw.pass_received_raw_bytes)
+                raw.subscribe_raw_bytes_to_be_sent(self.gate.send)
+            elif ident.signing_key is not None:
+                raise ConnectionError(f"MAVLink signing needs a UDP link, not {self.url!r}")
+            else:
+                log.warning("drone: %s is not UDP: no vehicle lock, no signing", self.url)
+                await self._mavsdk.add_any_connection(self.url)
+        except (m.MavsdkError, ConnectionError, ValueError) as error:
+            if self.gate is not None:
+                self.gate.close()
             self._mavsdk.destroy()
             self._mavsdk = None
             raise ConnectionError(f"MAVSDK cannot open {self.url!r}: {error}") from error
@@ -123,10 +218,28 @@ class VehicleLink:
         await asyncio.gather(*self._tasks, return_exceptions=True)
         if self._calls:  # a blocked MAVSDK call must return before MAVSDK is destroyed
             await asyncio.wait(self._calls, timeout=self.command_timeout_s)
+        if self.gate is not None:
+            self.gate.close()
         if self._mavsdk is not None:
             self._mavsdk.destroy()
             self._mavsdk = None
         self.state.connected = False
+
+    def near_last_good(self, point: Geo, within_m: float) -> Geo:
+        """``point`` pulled to within ``within_m`` (horizontally) of the last good position:
+        where a stop aims is never far from where the vehicle is known to be."""
+        here = self.global_position
+        if here is None:
+            raise LinkError("the vehicle has not reported its position yet")
+        north, east, _ = FieldFrame(here).to_ned(point)
+        distance = math.hypot(north, east)
+        if not math.isfinite(distance):
+            return here
+        if distance <= within_m:
+            return point
+        log.warning("drone: stop aim %.0f m away pulled to %.0f m", distance, within_m)
+        scale = within_m / distance
+        return FieldFrame(here).to_global((north * scale, east * scale, 0.0))
 
     async def call(self, name: str, fn: Callable[[Any], Awaitable[Any]]) -> Any:
         """Run ``fn(action_plugin)``, serialised with other calls and shielded from cancel.
@@ -184,6 +297,12 @@ class VehicleLink:
         self.state.connected = await system.is_connected()
         log.info("drone: autopilot discovered on %s", self.url)
         s = self.state
+        if self.gate is not None and self.gate.vehicle is not None:
+            signed = " (signed)" if self.identity.signing_key is not None else ""
+            s.vehicle = "system {} component {} at {}:{}{}".format(
+                *self.gate.vehicle, *(self.gate.address or ("?", 0)), signed
+            )
+        self._tasks.append(asyncio.create_task(self._set_link_loss(m.ParamAsync(system))))
 
         def connected(value: bool) -> None:
             if s.connected != value:
@@ -191,14 +310,25 @@ class VehicleLink:
             s.connected = value
 
         def position(p: Any) -> None:
+            fix = (p.latitude_deg, p.longitude_deg, p.absolute_altitude_m)
+            if not all(math.isfinite(c) for c in fix):
+                return
+            last = self.global_position
+            moved = math.hypot(*FieldFrame(last).to_ned(fix)[:2]) if last is not None else 0.0
+            if not self._plausible(0, moved):
+                return
             s.latitude_deg, s.longitude_deg = p.latitude_deg, p.longitude_deg
             s.relative_altitude_m = p.relative_altitude_m
-            self.global_position = (p.latitude_deg, p.longitude_deg, p.absolute_altitude_m)
+            self.global_position = fix
             if self.field is not None:
                 s.field_ned = self.field.to_ned(self.global_position)
 
         def position_velocity(pv: Any) -> None:
             p, v = pv.position, pv.velocity
+            last = s.position_ned
+            moved = math.dist((p.north_m, p.east_m), last[:2]) if last is not None else 0.0
+            if not self._plausible(1, moved):
+                return
             s.position_ned = (p.north_m, p.east_m, p.down_m)
             s.velocity_ned = self.velocity_ned = (v.north_m_s, v.east_m_s, v.down_m_s)
 
@@ -242,6 +372,44 @@ class VehicleLink:
         for stream, apply in streams:
             self._tasks.append(asyncio.create_task(self._follow(stream, apply)))
 
+    def _plausible(self, which: int, moved_m: float) -> bool:
+        """Whether a position ``moved_m`` from the last good one (0: global, 1: local) is
+        one the vehicle can have reached; counted if not."""
+        if self._tracks[which].accept(moved_m, time.monotonic()):
+            return True
+        self.state.refused_messages = self._refused()
+        return False
+
+    def _refused(self) -> int:
+        gate = sum(self.gate.refused.values()) if self.gate is not None else 0
+        return gate + sum(track.refused for track in self._tracks)
+
+    async def _set_link_loss(self, param: Any) -> None:
+        """Set the autopilot's failsafe for losing the service (PX4 NAV_DLL_ACT,
+        COM_DL_LOSS_T) and read it back; the outcome goes in ``state.link_loss_failsafe``."""
+        if self.link_loss is None:
+            self.state.link_loss_failsafe = "left as the autopilot has it"
+            return
+        action, seconds = self.link_loss
+        m = self.mavsdk_types
+        assert m is not None
+        for attempt in range(5):
+            try:
+                await param.set_param_int("COM_DL_LOSS_T", int(seconds))
+                await param.set_param_int("NAV_DLL_ACT", LINK_LOSS_ACTIONS[action])
+                act = await param.get_param_int("NAV_DLL_ACT")
+                after = await param.get_param_int("COM_DL_LOSS_T")
+            except m.MavsdkError as error:
+                why = getattr(getattr(error, "result", None), "name", str(error))
+                self.state.link_loss_failsafe = f"not set: {why}"
+                await asyncio.sleep(1.0 + attempt)
+                continue
+            names = {v: k for k, v in LINK_LOSS_ACTIONS.items()}
+            self.state.link_loss_failsafe = f"{names.get(act, act)} after {after} s without us"
+            log.info("drone: if the vehicle loses the service: %s", self.state.link_loss_failsafe)
+            return
+        log.warning("drone: link-loss failsafe %s", self.state.link_loss_failsafe)
+
     async def _follow(self, stream: AsyncIterator[Any], apply: Callable[[Any], None]) -> None:
         """Apply each item of a telemetry stream to the state until cancelled."""
         async for item in stream:
@@ -250,3 +418,5 @@ class VehicleLink:
             except (AttributeError, TypeError, ValueError):  # one odd message, not the stream
                 log.exception("drone: bad telemetry item %r", item)
             self.state.updated_monotonic = time.monotonic()
+            if self.gate is not None:
+                self.state.refused_messages = self._refused()

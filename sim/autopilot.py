@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from dataclasses import replace
 
 from .control import Estimate, Setpoint
 from .failsafes import FailsafeAction, FailsafeMonitor, LandDetector, inside_fence
@@ -90,6 +91,7 @@ class Autopilot:
         self._flew_since_arming = False
         self._land_detector = LandDetector(self.config.land_detect_s)
         self._failsafes = FailsafeMonitor(self.say)
+        self._delayed: tuple[FailsafeAction, float] | None = None  # (action, when, link time)
 
     # -- status ------------------------------------------------------------------------------
 
@@ -430,6 +432,7 @@ class Autopilot:
             battery,
         ):
             self._failsafe_action(failsafe)
+        self._delayed_failsafe()
         if not self.armed:
             self.motors = "off"
             return None
@@ -480,6 +483,17 @@ class Autopilot:
         if action == "none":
             self.say(f"Failsafe warning: {why}", Severity.WARNING)
             return
+        if failsafe.delayed and self.mode is FlightMode.LAND:
+            return  # PX4 ignores the ground station's loss while landing
+        delay = self.config.failsafe_delay_s
+        if failsafe.delayed and action in ("land", "rtl") and delay > 0:
+            # PX4 (COM_FAIL_ACT_T): Hold first, the action after the delay
+            self.say(
+                f"Failsafe activated: entering Hold for {delay:.0f} seconds", Severity.CRITICAL
+            )
+            self._enter_hold()
+            self._delayed = (replace(failsafe, delayed=False), self.link_now + delay)
+            return
         if failsafe.announce:
             self.say(f"Failsafe activated: {why}, {action}", Severity.CRITICAL)
         if action == "hold":
@@ -489,6 +503,18 @@ class Autopilot:
                 self._start_land()
         elif action == "rtl":
             self._start_rtl()
+
+    def _delayed_failsafe(self) -> None:
+        """Carry out a delayed failsafe when its time comes; drop it if the ground station
+        came back first (the vehicle stays in Hold)."""
+        if self._delayed is None:
+            return
+        failsafe, when = self._delayed
+        if not self._failsafes.gcs_lost or not self.armed:
+            self._delayed = None
+        elif self.link_now >= when:
+            self._delayed = None
+            self._failsafe_action(failsafe)
 
     # -- per-mode setpoints --------------------------------------------------------------------
 

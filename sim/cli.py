@@ -11,6 +11,8 @@ import argparse
 import logging
 from pathlib import Path
 
+from contract.signing import read_key
+
 from .px4_types import FAILSAFE_ACTIONS
 from .record import BEHAVIOURS, RecordSettings
 from .record import main as record_main
@@ -76,6 +78,12 @@ def _add_run_options(parser: argparse.ArgumentParser, with_defaults: bool = True
         help="start armed, hovering HEIGHT m above home (tests of a vehicle in flight)",
     )
     g.add_argument("--duration", type=float, default=d.duration, help="stop after this many s")
+    g.add_argument(
+        "--signing-key-file",
+        type=Path,
+        default=getattr(d, "signing_key_file", None),
+        help="MAVLink 2 signing: a file of 64 hex digits; then unsigned messages are refused",
+    )
     f = parser.add_argument_group("failsafes")
     f.add_argument("--gcs-loss", choices=FAILSAFE_ACTIONS, default=d.gcs_loss_action)
     f.add_argument("--gcs-loss-timeout", type=float, default=d.gcs_loss_timeout_s)
@@ -151,8 +159,18 @@ def run(args: argparse.Namespace) -> int:
         geofence_altitude=args.geofence_altitude,
         geofence_action=args.geofence_action,
         duration=args.duration,
+        signing_key=_signing_key(args.signing_key_file),
     )
     return run_main(settings)
+
+
+def _signing_key(path: Path | None) -> bytes | None:
+    if path is None:
+        return None
+    try:
+        return read_key(path)
+    except (OSError, ValueError) as error:
+        raise SystemExit(f"pantomime sim: signing key: {error}") from None
 
 
 def main(argv: list[str] | None = None) -> int:

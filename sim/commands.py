@@ -15,6 +15,7 @@ then killed the simulator's loop: its orbit status did not fit MAVLink's int32 l
 from __future__ import annotations
 
 import math
+import struct
 import time
 from dataclasses import replace
 from typing import TYPE_CHECKING, Any
@@ -31,6 +32,8 @@ INT32_MAX = 2**31 - 1
 FORCE_MAGIC = 21196  # MAV_CMD_COMPONENT_ARM_DISARM param2: force / kill
 
 # Parameters a ground station may read and set: PX4 name -> (AutopilotConfig field, range).
+# REAL32 unless named in INT_PARAMETERS (PX4's INT32 ones, sent "bytewise" as PX4 does: the
+# int's four bytes in the float field).
 PARAMETERS: dict[str, tuple[str, tuple[float, float]]] = {
     "MIS_TAKEOFF_ALT": ("takeoff_altitude", (0.0, 500.0)),
     "MPC_TKO_SPEED": ("takeoff_speed", (0.1, 10.0)),
@@ -40,10 +43,26 @@ PARAMETERS: dict[str, tuple[str, tuple[float, float]]] = {
     "COM_DISARM_LAND": ("disarm_after_land_s", (-1.0, 60.0)),
     "COM_DISARM_PRFLT": ("disarm_preflight_s", (-1.0, 600.0)),
     "COM_OF_LOSS_T": ("offboard_loss_timeout_s", (0.0, 60.0)),
-    "COM_DL_LOSS_T": ("gcs_loss_timeout_s", (1.0, 3600.0)),
+    "COM_DL_LOSS_T": ("gcs_loss_timeout_s", (1.0, 300.0)),
+    "NAV_DLL_ACT": ("gcs_loss_action", (0.0, 3.0)),
+    "COM_FAIL_ACT_T": ("failsafe_delay_s", (0.0, 25.0)),
     "BAT_LOW_THR": ("battery_low", (0.0, 1.0)),
     "BAT_CRIT_THR": ("battery_critical", (0.0, 1.0)),
 }
+
+
+INT_PARAMETERS = {"COM_DL_LOSS_T", "NAV_DLL_ACT"}
+NAV_DLL_ACT = {0: "none", 1: "hold", 2: "rtl", 3: "land"}
+"""PX4's NAV_DLL_ACT values the simulator carries out (5 terminate, 6 disarm are not)."""
+
+
+def _int_of(value: float) -> int:
+    """An INT32 parameter's value from PX4's bytewise float encoding."""
+    return struct.unpack("<i", struct.pack("<f", value))[0]
+
+
+def _bytewise(value: int) -> float:
+    return struct.unpack("<f", struct.pack("<i", value))[0]
 
 
 class Limits:
@@ -123,10 +142,13 @@ class CommandHandler:
 
     def _send_param(self, name: str) -> None:
         names = list(PARAMETERS)
-        value = float(getattr(self.vehicle.autopilot.config, PARAMETERS[name][0]))
-        self.mav.param_value_send(
-            name.encode(), value, mavlink.MAV_PARAM_TYPE_REAL32, len(names), names.index(name)
-        )
+        value = getattr(self.vehicle.autopilot.config, PARAMETERS[name][0])
+        kind = mavlink.MAV_PARAM_TYPE_REAL32
+        if name == "NAV_DLL_ACT":
+            value = {action: number for number, action in NAV_DLL_ACT.items()}[value]
+        if name in INT_PARAMETERS:
+            value, kind = _bytewise(round(value)), mavlink.MAV_PARAM_TYPE_INT32
+        self.mav.param_value_send(name.encode(), float(value), kind, len(names), names.index(name))
 
     def _on_param_request_list(self, msg) -> None:
         if self._for_us(msg):
@@ -150,10 +172,16 @@ class CommandHandler:
         if name not in PARAMETERS:
             return  # PX4 stays silent on unknown parameters too
         field, (low, high) = PARAMETERS[name]
-        if low <= msg.param_value <= high:  # NaN fails too
-            ap = self.vehicle.autopilot
-            changes: dict[str, Any] = {field: float(msg.param_value)}
-            ap.config = replace(ap.config, **changes)
+        value: Any = msg.param_value
+        if name in INT_PARAMETERS:
+            value = _int_of(value) if msg.param_type == mavlink.MAV_PARAM_TYPE_INT32 else value
+        if low <= value <= high:  # NaN fails too
+            if name == "NAV_DLL_ACT":
+                value = NAV_DLL_ACT.get(int(value), None)
+            if value is not None:
+                ap = self.vehicle.autopilot
+                changes: dict[str, Any] = {field: value if isinstance(value, str) else float(value)}
+                ap.config = replace(ap.config, **changes)
         self._send_param(name)  # the value now in force: a refused change shows as the old one
 
     # -- setpoints -----------------------------------------------------------------------------

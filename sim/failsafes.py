@@ -81,6 +81,7 @@ class FailsafeAction:
     action: str
     why: str
     announce: bool = True
+    delayed: bool = False  # hold for COM_FAIL_ACT_T first (the ground-station loss)
 
 
 class FailsafeMonitor:
@@ -133,7 +134,9 @@ class FailsafeMonitor:
                 self.say("Connection to ground station lost", Severity.CRITICAL)
                 if flying and config.gcs_loss_action != "none":
                     actions.append(
-                        FailsafeAction(config.gcs_loss_action, "no connection to ground station")
+                        FailsafeAction(
+                            config.gcs_loss_action, "no connection to ground station", delayed=True
+                        )
                     )
         if not flying:
             return actions

@@ -24,6 +24,8 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from contract.signing import sign
+
 from .commands import CommandHandler
 from .telemetry import Telemetry
 from .vehicle import SimulatedVehicle
@@ -50,6 +52,11 @@ class MavlinkLink:
         MAVLink identity (PX4: 1, 1).
     bind : (host, port)
         Local address; port 0 picks a free one.
+    signing_key : bytes, optional
+        MAVLink 2 signing (:mod:`contract.signing`): everything sent is signed, and a message
+        that is unsigned or wrongly signed is refused (counted in :attr:`unsigned_refused`),
+        as PX4 does once a key is installed. None: no signing, anyone on the network may
+        command the vehicle.
 
     Call :meth:`poll` often (it reads and handles every pending datagram) and
     :meth:`send_due` with the wall time to stream telemetry.
@@ -62,6 +69,7 @@ class MavlinkLink:
         sysid: int = 1,
         compid: int = 1,
         bind: tuple[str, int] = ("0.0.0.0", 0),
+        signing_key: bytes | None = None,
     ):
         if not 1 <= sysid <= 255:
             raise ValueError(f"MAVLink system id must be 1..255, got {sysid}")
@@ -74,8 +82,12 @@ class MavlinkLink:
         self.sock.setblocking(False)
         self.remote = remote
         self._heard: dict[tuple[str, int], float] = {}  # peer -> link time last heard
+        self.signing_key = signing_key
         self.mav = mavlink.MAVLink(self, srcSystem=sysid, srcComponent=compid)
         self.mav.robust_parsing = True
+        if signing_key is not None:
+            sign(self.mav, signing_key)
+        self.unsigned_refused = 0
         self.received = 0
         self.cut = False
         """While True the link is down: nothing is sent and what arrives is lost (a radio out
@@ -143,7 +155,10 @@ class MavlinkLink:
             good = False
             for msg in messages:
                 if msg.get_type() == "BAD_DATA":
-                    self.bad_packets += 1
+                    if "signature" in str(getattr(msg, "reason", "")):
+                        self.unsigned_refused += 1  # unsigned, wrongly signed or replayed
+                    else:
+                        self.bad_packets += 1
                     continue
                 good = True
                 handled += 1
@@ -162,6 +177,10 @@ class MavlinkLink:
         mav = mavlink.MAVLink(self, srcSystem=self.sysid, srcComponent=self.compid)
         mav.robust_parsing = True
         mav.seq = self.mav.seq
+        if self.signing_key is not None:
+            sign(mav, self.signing_key)
+            mav.signing.timestamp = self.mav.signing.timestamp
+            mav.signing.stream_timestamps = self.mav.signing.stream_timestamps  # no replays
         return mav
 
     def _handle(self, msg) -> None:

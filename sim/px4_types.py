@@ -110,6 +110,10 @@ class AutopilotConfig:
     offboard_loss_action: str = "hold"  # issue 4; PX4 with no RC lands instead
     gcs_loss_timeout_s: float = 10.0  # COM_DL_LOSS_T (link seconds)
     gcs_loss_action: str = "none"  # NAV_DLL_ACT (PX4 default 0: no action, only a warning)
+    failsafe_delay_s: float = 5.0
+    """COM_FAIL_ACT_T: a ground-station-loss failsafe first holds this long, then acts (land,
+    return); the link coming back meanwhile cancels it. Only that failsafe here (PX4 delays
+    the others too)."""
     geofence_radius: float | None = None  # GF_MAX_HOR_DIST, metres from home
     geofence_altitude: float | None = None  # GF_MAX_VER_DIST, metres above home
     geofence_action: str = "hold"  # GF_ACTION

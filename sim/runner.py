@@ -73,6 +73,8 @@ class SimSettings:
     start_height: float | None = None
     """Start every vehicle armed and hovering this many metres above home (``None``: on
     the ground, disarmed)."""
+    signing_key: bytes | None = field(default=None, repr=False)
+    """MAVLink 2 signing key (32 bytes): sign everything, refuse the unsigned (contract.signing)."""
     autopilot_overrides: dict = field(default_factory=dict)
     """Extra :class:`AutopilotConfig` fields (tests use it for short timers)."""
 
@@ -89,6 +91,8 @@ class SimSettings:
             raise ValueError(f"speed must be >= 0 (0 = as fast as possible), got {self.speed}")
         if not 1 <= self.base_port <= 65535 - self.vehicles:
             raise ValueError(f"base_port {self.base_port} out of range")
+        if self.signing_key is not None and len(self.signing_key) != 32:
+            raise ValueError("a MAVLink signing key is 32 bytes")
         for name in ("gcs_loss_action", "offboard_loss_action"):
             if getattr(self, name) not in FAILSAFE_ACTIONS:
                 raise ValueError(f"{name} must be one of {FAILSAFE_ACTIONS}")
@@ -162,6 +166,7 @@ class SimRunner:
                     (settings.host, settings.base_port + i),
                     sysid=settings.sysid + i,
                     bind=(settings.bind_host, bind_port),
+                    signing_key=settings.signing_key,
                 )
                 if settings.start_height is not None:
                     vehicle.place_in_air(0.0, 0.0, settings.start_height)

@@ -226,7 +226,7 @@ def test_the_three_roles_find_each_other_as_separate_processes(compose, tmp_path
 
 def _get(base: str, path: str):
     try:
-        reply = httpx.get(base + path, timeout=2.0)
+        reply = httpx.get(base + path, timeout=2.0, headers={"Authorization": f"Bearer {TOKEN}"})
     except httpx.HTTPError:
         return None
     return reply.json() if reply.status_code == 200 else None

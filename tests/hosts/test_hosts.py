@@ -147,7 +147,9 @@ class Deployment:
 
     def get(self, base: str, path: str):
         try:
-            reply = httpx.get(base + path, timeout=2.0)
+            reply = httpx.get(
+                base + path, timeout=2.0, headers={"Authorization": f"Bearer {TOKEN}"}
+            )
         except httpx.HTTPError:
             return None
         return reply.json() if reply.status_code == 200 else None

@@ -50,7 +50,8 @@ def test_read_endpoints_follow_the_joint_stream(model):
     async def scenario():
         endpoint = loopback_endpoint()
         async with serving(_settings(endpoint), **model) as (service, url):
-            async with httpx.AsyncClient(base_url=url) as http:
+            reader = {"Authorization": f"Bearer {TOKEN}"}
+            async with httpx.AsyncClient(base_url=url, headers=reader) as http:
                 assert (await http.get("/health")).json()["drone"] == "none"
                 assert (await http.get("/users")).json() == []
                 assert (await http.get("/behaviour/alice")).status_code == 404
@@ -107,8 +108,8 @@ def test_control_needs_the_token_and_refuses_bad_requests(model):
                 # The stop needs no token (and a wrong one does not stop it).
                 stopped = await http.post("/control/stop", headers=wrong)
                 assert stopped.status_code == 200 and stopped.json()["action"] == "stop"
-                assert (await http.get("/control")).json()["gesture_control"] is False
-                intents = (await http.get("/commands")).json()["intents"]
+                assert (await http.get("/control", headers=good)).json()["gesture_control"] is False
+                intents = (await http.get("/commands", headers=good)).json()["intents"]
                 assert [i["action"] for i in intents] == ["stop"]
             assert service.gate.enabled is False
 
@@ -137,7 +138,8 @@ def test_live_events_stream_decisions(model):
         endpoint = loopback_endpoint()
         async with serving(_settings(endpoint), **model) as (_, url):
             async with httpx.AsyncClient(base_url=url, timeout=10) as http:
-                async with http.stream("GET", "/events") as stream:
+                reader = {"Authorization": f"Bearer {TOKEN}"}
+                async with http.stream("GET", "/events", headers=reader) as stream:
                     publisher = asyncio.create_task(_publish_mime(endpoint, "bob"))
                     first, event = None, None
                     async for line in stream.aiter_lines():

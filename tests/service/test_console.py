@@ -24,7 +24,9 @@ pytest.importorskip(
 )
 
 from contract import keys  # noqa: E402
+from contract.payload import encode_frame  # noqa: E402
 from contract.session import make_config  # noqa: E402
+from recogniser.joints import JOINTS  # noqa: E402
 from service.main import serving  # noqa: E402
 from service.settings import ServiceSettings  # noqa: E402
 from service.testing import (  # noqa: E402
@@ -46,6 +48,7 @@ pytestmark = pytest.mark.skipif(
 )
 
 TOKEN = "console-token-123"
+READ_TOKEN = "console-reader-456"
 SCREENSHOTS = Path(__file__).resolve().parents[2] / "out" / "console"
 FAST = 4.0  # simulated seconds per wall second
 VIEWPORT = (1440, 1000)
@@ -84,9 +87,10 @@ def _settings(endpoint: str, **extra) -> ServiceSettings:
     return ServiceSettings(**{**values, **extra})
 
 
-def console(url: str, tmp_path: Path):
-    """A fresh headless Chromium on the console; yields the page and its console errors."""
-    return console_page(url, tmp_path / "chromium-profile", VIEWPORT, WATCH_BEHAVIOUR)
+def console(url: str, tmp_path: Path, token: str = TOKEN):
+    """A fresh headless Chromium on the console, ``token`` typed in; yields the page and
+    its console errors."""
+    return console_page(url, tmp_path / "chromium-profile", VIEWPORT, WATCH_BEHAVIOUR, token)
 
 
 async def screenshot(page, name: str) -> Path:
@@ -229,8 +233,8 @@ def test_control_without_the_token_is_refused_and_the_page_says_so(model, tmp_pa
 
     async def scenario():
         async with (
-            serving(_settings(endpoint), **model) as (service, url),
-            console(url, tmp_path) as (page, _),
+            serving(_settings(endpoint, read_token=READ_TOKEN), **model) as (service, url),
+            console(url, tmp_path, READ_TOKEN) as (page, _),  # enough to watch, not to control
         ):
             person = _start_person(endpoint, "bob", track, speed=0.0)
             await page.wait_for_selector("article[data-user=bob]")
@@ -280,6 +284,9 @@ def test_the_trackers_annotated_frame_is_shown(model, tmp_path):
             with zenoh.open(make_config(connect=[endpoint])) as tracker:
                 view = tracker.declare_publisher(keys.view("carol"))
                 assert await poll_until_async(lambda: view.matching_status.matching, 10)
+                # carol is tracked (views of people not tracked are not kept)
+                tracker.put(keys.joints("carol"), encode_frame(0.0, np.zeros((len(JOINTS), 3))))
+                assert await poll_until_async(lambda: service.hub.users() == ["carol"], 10)
                 view.put(b"not a jpeg")
                 view.put(jpeg.tobytes())
                 frame = "article[data-user=carol] .camera:not([hidden]) img"
@@ -314,5 +321,29 @@ def test_the_page_reconnects_after_the_service_restarts(model, tmp_path):
                 person = _start_person(endpoint, "dave", track, speed=0.0)
                 await page.wait_for_selector("article[data-user=dave]")
                 await asyncio.get_running_loop().run_in_executor(None, person.join)
+
+    asyncio.run(scenario())
+
+
+def test_without_a_token_the_page_shows_nothing_until_one_is_typed(model, tmp_path):
+    """Finding 7: people's skeletons and camera views were served to anyone. The page now
+    reads with the token typed into it, and says it is locked until then."""
+    endpoint = loopback_endpoint()
+    track, _ = scripted_session(("hover",), idle=(0.5, 0.6), random_state=4)
+
+    async def scenario():
+        async with (
+            serving(_settings(endpoint, read_token=READ_TOKEN), **model) as (_, url),
+            console_page(url, tmp_path / "profile", VIEWPORT, wait_for_hello=False) as (page, _),
+        ):
+            person = _start_person(endpoint, "erin", track, speed=0.0)
+            await page.wait_for_selector("#link[data-state=locked]")
+            await asyncio.get_running_loop().run_in_executor(None, person.join)
+            assert await page.evaluate("window.pantomimeConsole.hellos") == 0
+            assert await page.locator("article[data-user=erin]").count() == 0
+            await screenshot(page, "locked")
+            await page.fill("#token", READ_TOKEN)
+            await page.wait_for_selector("#link[data-state=live]")
+            await page.wait_for_selector("article[data-user=erin]")  # from the hello
 
     asyncio.run(scenario())

@@ -58,7 +58,7 @@ def test_a_mimed_take_off_flies_the_vehicle_and_the_gates_hold(tmp_path):
                 assert await service.drone.wait_connected(20.0)
                 loop = asyncio.get_running_loop()
                 auth = {"Authorization": f"Bearer {TOKEN}"}
-                async with httpx.AsyncClient(base_url=url) as http:
+                async with httpx.AsyncClient(base_url=url, headers=auth) as http:
                     # Gesture control is off by default: a mimed take-off moves nothing.
                     await loop.run_in_executor(
                         None, _publish_real_time, endpoint, "alice", take_off

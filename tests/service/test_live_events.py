@@ -23,6 +23,7 @@ from tracker.publish import publish_tracks, wait_for_subscriber  # noqa: E402
 from tracker.scripted_mime import scripted_session  # noqa: E402
 
 TOKEN = "events-token-123"
+READER = {"Authorization": f"Bearer {TOKEN}"}
 
 
 def _settings(endpoint: str, **extra) -> ServiceSettings:
@@ -62,7 +63,7 @@ def test_the_stream_starts_with_a_hello_then_skeletons_refusals_and_status(model
 
     async def scenario():
         async with serving(_settings(endpoint), **model) as (service, url):
-            async with httpx.AsyncClient(base_url=url, timeout=30) as http:
+            async with httpx.AsyncClient(base_url=url, timeout=30, headers=READER) as http:
                 async with http.stream("GET", "/events") as stream:
                     lines = stream.aiter_lines()
                     hello = (await _events(lines, lambda e: True))[0]
@@ -110,7 +111,7 @@ def test_an_annotated_frame_is_kept_served_and_announced(model):
 
     async def scenario():
         async with serving(_settings(endpoint), **model) as (service, url):
-            async with httpx.AsyncClient(base_url=url, timeout=30) as http:
+            async with httpx.AsyncClient(base_url=url, timeout=30, headers=READER) as http:
                 assert (await http.get("/view/frank")).status_code == 404
                 async with http.stream("GET", "/events") as stream:
                     lines = stream.aiter_lines()

@@ -201,8 +201,12 @@ def test_lost_ground_station_returns_or_lands(action, mode):
         v.advance(0.5)
         ap.gcs_heartbeat()
     assert ap.mode is FlightMode.HOLD
-    v.advance(3.5)  # heartbeats stop
-    assert ap.mode is mode and ap.failsafe
+    v.advance(3.5)  # heartbeats stop: PX4 holds COM_FAIL_ACT_T (5 s) first...
+    assert ap.mode is FlightMode.HOLD and ap.failsafe
+    assert math.hypot(*v.state.velocity[:2]) < 3.0  # braking, not flying on to the goto
+    assert "Failsafe activated: entering Hold for 5 seconds" in texts(v)
+    v.advance(5.0)  # ... then acts
+    assert ap.mode is mode
     assert "Connection to ground station lost" in texts(v)
     ap.gcs_heartbeat()
     v.advance(0.1)
@@ -259,3 +263,24 @@ def test_seeded_noise_makes_reproducible_drift():
     assert hover(3) == hover(3)
     assert hover(3) != hover(4)
     assert 0.01 < math.hypot(*hover(3)[:2]) < 1.5
+
+
+def test_the_ground_station_back_during_the_hold_cancels_the_failsafe():
+    v = flying(gcs_loss_action="land", gcs_loss_timeout_s=3.0)
+    ap = v.autopilot
+    ap.gcs_heartbeat()
+    v.advance(3.5)
+    assert ap.mode is FlightMode.HOLD and ap.failsafe
+    v.advance(2.0)
+    ap.gcs_heartbeat()  # back within COM_FAIL_ACT_T: no landing, it holds
+    v.advance(5.0)
+    assert ap.mode is FlightMode.HOLD and not ap.landed
+
+
+def test_nav_dll_act_and_com_dl_loss_t_are_px4_int_parameters():
+    """The service sets them at connect with MAVSDK's set_param_int (PX4's INT32, sent
+    bytewise); tests/service/test_vehicle_identity.py checks it end to end."""
+    from sim.commands import INT_PARAMETERS, NAV_DLL_ACT
+
+    assert {"NAV_DLL_ACT", "COM_DL_LOSS_T"} <= INT_PARAMETERS
+    assert NAV_DLL_ACT == {0: "none", 1: "hold", 2: "rtl", 3: "land"}

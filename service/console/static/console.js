@@ -1,11 +1,12 @@
 // The console's state and its one source: the service's live event stream (GET /events,
-// server-sent events). Every event updates the state and the text it touches at once; the
-// canvases are redrawn on the next animation frame. A broken stream is reopened by itself
-// (a restarted service sends a fresh "hello", which resets everything).
+// server-sent events, read with the token typed into the page). Every event updates the
+// state and the text it touches at once; the canvases are redrawn on the next animation
+// frame. A broken stream is reopened by itself (a restarted service sends a fresh "hello",
+// which resets everything).
 
 import { colourOf, drawMap, drawProbabilities, drawSkeleton } from "./draw.js";
 import { CommandLog } from "./commands.js";
-import { setupControl } from "./control.js";
+import { readHeaders, setupControl } from "./control.js";
 
 const TYPES = ["hello", "decision", "intent", "refusal", "command", "status", "skeleton", "view"];
 const PLOT_SPAN_S = 10;
@@ -34,33 +35,80 @@ const stats = {
 window.pantomimeConsole = stats;
 
 // -- the stream -------------------------------------------------------------------------------
+// Read with fetch, not EventSource: reads need the read or the operator token whenever the
+// service has one, and EventSource cannot send an Authorization header (a token in the URL
+// would end up in logs and history). The stream is parsed here: "event:" and "data:" lines,
+// an empty line ends an event, ":" lines are keep-alives.
 
-let source = null;
+let stream = null; // the AbortController of the open stream
 let lastEvent = 0;
+let retry = null;
 
-function connect() {
-  if (source) source.close();
+async function connect() {
+  if (stream) stream.abort();
+  clearTimeout(retry);
+  const mine = new AbortController();
+  stream = mine;
   setLink("connecting", "connecting…");
-  source = new EventSource(new URL("../events", location.href));
-  source.onopen = () => setLink("live", "live");
-  source.onerror = () => {
-    setLink("reconnecting", "reconnecting…");
-    // The browser retries a dropped stream by itself, but gives up on an HTTP error.
-    if (source.readyState === EventSource.CLOSED) setTimeout(connect, 1000);
-  };
-  for (const type of TYPES) {
-    source.addEventListener(type, (message) => {
-      lastEvent = clock();
-      stats.totals[type] += 1;
-      handlers[type](JSON.parse(message.data));
+  lastEvent = clock();
+  let reply;
+  try {
+    reply = await fetch(new URL("../events", location.href), {
+      headers: readHeaders(), signal: mine.signal, cache: "no-store",
     });
+  } catch {
+    if (stream === mine) reconnect("reconnecting", "reconnecting…");
+    return;
+  }
+  if (reply.status === 401) {
+    reconnect("locked", "locked: type the read or operator token");
+    return;
+  }
+  if (!reply.ok) {
+    reconnect("reconnecting", `refused (HTTP ${reply.status}), retrying…`);
+    return;
+  }
+  setLink("live", "live");
+  const reader = reply.body.pipeThrough(new TextDecoderStream()).getReader();
+  let buffer = "";
+  try {
+    for (;;) {
+      const { value, done } = await reader.read();
+      if (done) break;
+      buffer += value;
+      let end;
+      while ((end = buffer.indexOf("\n\n")) >= 0) {
+        dispatch(buffer.slice(0, end));
+        buffer = buffer.slice(end + 2);
+      }
+    }
+  } catch { /* aborted, or the stream broke */ }
+  if (stream === mine) reconnect("reconnecting", "reconnecting…");
+}
+
+function reconnect(kind, text) {
+  setLink(kind, text);
+  clearTimeout(retry);
+  retry = setTimeout(connect, 1000);
+}
+
+function dispatch(block) {
+  let type = "message";
+  const data = [];
+  for (const line of block.split("\n")) {
+    if (line.startsWith("event: ")) type = line.slice(7);
+    else if (line.startsWith("data: ")) data.push(line.slice(6));
   }
   lastEvent = clock();
+  if (!data.length || !TYPES.includes(type)) return;
+  stats.totals[type] += 1;
+  handlers[type](JSON.parse(data.join("\n")));
 }
 
 setInterval(() => {
   if (clock() - lastEvent > SILENCE_S) connect(); // a stalled stream that never closed
 }, 1000);
+window.addEventListener("pantomime-token", () => connect()); // a new token: read with it
 
 function setLink(kind, text) {
   const link = $("link");
@@ -175,23 +223,39 @@ const handlers = {
 };
 
 /** Load the user's newest annotated frame into a new image and swap it in once it has
- * loaded (no flicker), one request at a time (a slow link skips frames, never queues them). */
-function loadView(user) {
+ * loaded (no flicker), one request at a time (a slow link skips frames, never queues them).
+ * Fetched with the read token, shown from a blob URL (released when the next replaces it). */
+async function loadView(user) {
   const figure = user.card.querySelector(".camera");
   const sequence = user.viewWanted;
+  user.viewLoading = true;
+  let blob = null;
+  try {
+    const url = new URL(`../view/${encodeURIComponent(user.name)}?n=${sequence}`, location.href);
+    const reply = await fetch(url, { headers: readHeaders(), cache: "no-store" });
+    if (reply.ok) blob = await reply.blob();
+  } catch { /* the next notice asks again */ }
+  if (!blob) {
+    user.viewLoading = false;
+    return;
+  }
   const next = new Image();
   next.className = "frame";
   next.alt = "the tracker's annotated camera frame";
-  user.viewLoading = true;
   next.onload = () => {
-    figure.querySelector("img").replaceWith(next);
+    const old = figure.querySelector("img");
+    if (old.src.startsWith("blob:")) URL.revokeObjectURL(old.src);
+    old.replaceWith(next);
     figure.hidden = false;
     stats.viewsShown += 1;
     user.viewLoading = false;
     if (user.viewWanted !== sequence) loadView(user);
   };
-  next.onerror = () => { user.viewLoading = false; };
-  next.src = new URL(`../view/${encodeURIComponent(user.name)}?n=${sequence}`, location.href);
+  next.onerror = () => {
+    URL.revokeObjectURL(next.src);
+    user.viewLoading = false;
+  };
+  next.src = URL.createObjectURL(blob);
 }
 
 // -- people -----------------------------------------------------------------------------------

@@ -1,15 +1,28 @@
 // The console's buttons and keys. STOP needs no token and answers Space and Escape from
 // anywhere on the page (Space not while typing in a field); everything else sends the
 // operator token typed into the page, and says what the service answered, refusals too.
-// The token stays in this tab only (sessionStorage), never in the address or on disk.
+// The same field takes a read token, enough to watch (the event stream and camera views need
+// one of the two whenever the service has a token). The token stays in this tab only
+// (sessionStorage), never in the address or on disk.
 
 const TOKEN_KEY = "pantomime-token";
+
+/** The headers a read sends: the typed token, if any. */
+export function readHeaders() {
+  const secret = sessionStorage.getItem(TOKEN_KEY) ?? "";
+  return secret ? { Authorization: `Bearer ${secret}` } : {};
+}
 
 export function setupControl({ notice, userSelect, status }) {
   const $ = (id) => document.getElementById(id);
   const token = $("token");
   token.value = sessionStorage.getItem(TOKEN_KEY) ?? "";
-  token.addEventListener("input", () => sessionStorage.setItem(TOKEN_KEY, token.value.trim()));
+  let typed = null;
+  token.addEventListener("input", () => {
+    sessionStorage.setItem(TOKEN_KEY, token.value.trim());
+    clearTimeout(typed); // reconnect once typing pauses, not at every key
+    typed = setTimeout(() => window.dispatchEvent(new Event("pantomime-token")), 300);
+  });
   $("control").addEventListener("submit", (event) => event.preventDefault());
 
   function say(kind, text) {

@@ -1,0 +1,128 @@
+"""A drone that stops when the service dies (issue 19, finding 10), measured on the simulator
+with ``pantomime serve`` as a real process.
+
+Before: SIGKILL or SIGTERM during a summon at 4.5 m/s, the vehicle flew on to the summon
+target (48 m) and held there; SIGTERM exited in 0.62 s without a brake; a 10 s link cut
+during a summon, the vehicle finished the summon. Now the service sets the autopilot's
+link-loss failsafe at connect (land after 5 s without it; the autopilot holds 5 s first, as
+PX4's COM_FAIL_ACT_T), and on SIGTERM it brakes before it exits.
+
+Each scenario flies the simulated vehicle north at 4.5 m/s towards a point 60 m away (a
+summon under way; the simulator is told directly, the service only watches), then does
+its harm, and follows the vehicle on the simulator's own state.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from service.testing import free_tcp_port, poll_until
+from sim import SimSettings, running
+from sim.testing import free_udp_port
+
+TARGET_N = 60.0
+SPEED = 4.5
+
+
+def _serve(port: int, log) -> subprocess.Popen:
+    env = {**os.environ, "PANTOMIME_ZENOH_LISTEN": "[]"}
+    argv = [sys.executable, "-m", "cli", "serve", "--port", str(free_tcp_port()),
+            "--drone-url", f"udpin://127.0.0.1:{port}"]  # fmt: skip
+    return subprocess.Popen(argv, env=env, stdout=log, stderr=subprocess.STDOUT, text=True)
+
+
+def _flying_north(sim) -> None:
+    vehicle = sim.vehicles[0]
+    sim.call(lambda: vehicle.place_in_air(0.0, 0.0, 5.0))
+    sim.call(lambda: vehicle.autopilot.reposition(TARGET_N, 0.0, -5.0, SPEED))
+    assert poll_until(lambda: vehicle.state.velocity[0] > SPEED - 0.5, 20)
+
+
+def _speed(sim) -> float:
+    return math.hypot(*sim.vehicles[0].state.velocity[:2])
+
+
+def _follow(sim, seconds: float) -> list[tuple[float, float, float, str]]:
+    """(wall s, north m, speed m/s, mode) every 0.1 s for ``seconds``."""
+    t0, samples = time.monotonic(), []
+    while time.monotonic() - t0 < seconds:
+        state = sim.vehicles[0].state
+        samples.append((time.monotonic() - t0, state.position[0], _speed(sim),
+                        sim.vehicles[0].autopilot.mode.name))  # fmt: skip
+        time.sleep(0.1)
+    return samples
+
+
+@pytest.fixture
+def world(tmp_path):
+    port = free_udp_port()
+    with running(SimSettings(base_port=port, speed=1.0, estimator_ready_s=0.5)) as sim:
+        log = (tmp_path / "service.log").open("w")
+        service = _serve(port, log)
+        try:
+            config = lambda: sim.vehicles[0].autopilot.config  # noqa: E731
+            assert poll_until(lambda: config().gcs_loss_action == "land", 60), (
+                tmp_path / "service.log"
+            ).read_text()[-2000:]
+            assert config().gcs_loss_timeout_s == 5.0
+            yield sim, service, tmp_path / "service.log"
+        finally:
+            if service.poll() is None:
+                service.kill()
+            service.wait(10)
+            log.close()
+
+
+def _first(samples, predicate) -> tuple[float, float, float, str] | None:
+    return next((s for s in samples if predicate(s)), None)
+
+
+def test_sigterm_brakes_before_the_service_exits(world):
+    sim, service, log = world
+    _flying_north(sim)
+    at_signal = sim.vehicles[0].state.position[0]
+    service.send_signal(signal.SIGTERM)
+    samples = _follow(sim, 6.0)
+    assert service.wait(15) == 0
+    still = _first(samples, lambda s: s[2] < 0.3)
+    print(f"SIGTERM at {at_signal:.1f} m north: still {still}")
+    assert still is not None and still[0] < 4.0, samples[-5:]  # braked in seconds, not 5 + 5
+    assert still[1] - at_signal < 10.0 and still[1] < TARGET_N - 30
+    assert "stopping: ok" in log.read_text()
+
+
+def test_sigkill_holds_after_the_link_loss_time_then_lands(world):
+    sim, service, _ = world
+    _flying_north(sim)
+    at_kill = sim.vehicles[0].state.position[0]
+    service.kill()
+    samples = _follow(sim, 13.0)
+    hold = _first(samples, lambda s: s[0] > 1.0 and s[2] < 0.3)
+    land = _first(samples, lambda s: s[3] == "LAND")
+    print(f"SIGKILL at {at_kill:.1f} m north: holding {hold} then landing {land}")
+    assert hold is not None and 5.0 <= hold[0] < 8.5, samples[::10]
+    assert hold[1] - at_kill < 5.5 * SPEED and hold[1] < TARGET_N  # never reached the target
+    assert land is not None and 9.0 <= land[0] < 11.5  # MAVSDK beats at 1 Hz: up to 1 s less
+
+
+def test_a_link_cut_of_ten_seconds_holds_the_vehicle_and_it_comes_back_landing(world):
+    sim, _, _ = world
+    _flying_north(sim)
+    at_cut = sim.vehicles[0].state.position[0]
+    sim.links[0].cut = True
+    samples = _follow(sim, 10.0)
+    sim.links[0].cut = False
+    samples += [(10.0 + t, n, v, m) for t, n, v, m in _follow(sim, 3.0)]
+    hold = _first(samples, lambda s: s[0] > 1.0 and s[2] < 0.3)
+    land = _first(samples, lambda s: s[3] == "LAND")
+    print(f"link cut at {at_cut:.1f} m north: holding {hold} then landing {land}")
+    assert hold is not None and 5.0 <= hold[0] < 8.5
+    assert hold[1] - at_cut < 5.5 * SPEED and max(s[1] for s in samples) < TARGET_N
+    assert samples[-1][3] == "LAND"  # the landing the failsafe began goes on
