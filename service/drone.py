@@ -107,7 +107,7 @@ class DroneSettings:
     field_origin: Geo | None = None
     history: int = 200
     identity: VehicleIdentity | None = None  # which vehicle, signing (service.mavlink_gate)
-    link_loss: tuple[str, int] | None = ("land", 5)  # the autopilot's failsafe, set at connect
+    link_loss: tuple[str, int, float] | None = ("land", 5, 0.0)  # autopilot failsafe, at connect
 
     def __post_init__(self) -> None:
         for name in (

@@ -119,6 +119,9 @@ class ServiceSettings(BaseSettings):
     # (leave the vehicle's own setting)
     vehicle_link_loss_action: Literal["land", "hold", "return", "off"] = "land"
     vehicle_link_loss_s: int = Field(5, ge=1, le=300)
+    # PX4's COM_FAIL_ACT_T, the Hold before the action: 0, because PX4's Hold does not brake
+    # a reposition (a summon) already under way (docs/safety.md, measured on PX4 SITL)
+    vehicle_link_loss_hold_s: float = Field(0.0, ge=0.0, le=25.0)
     takeoff_height_m: float = Field(3.0, gt=0)
     orbit_radius_m: float = Field(2.0, gt=0)
     # Safety gates (docs/safety.md)
@@ -174,10 +177,14 @@ class ServiceSettings(BaseSettings):
             self.vehicle_accept_unsigned,
         )
 
-    def vehicle_link_loss(self) -> tuple[str, int] | None:
+    def vehicle_link_loss(self) -> tuple[str, int, float] | None:
         if self.vehicle_link_loss_action == "off":
             return None
-        return self.vehicle_link_loss_action, self.vehicle_link_loss_s
+        return (
+            self.vehicle_link_loss_action,
+            self.vehicle_link_loss_s,
+            self.vehicle_link_loss_hold_s,
+        )
 
     def zenoh_credentials(self) -> Credentials | None:
         """What this service authenticates with when it connects (None: nothing)."""

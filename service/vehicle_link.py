@@ -129,9 +129,11 @@ class VehicleLink:
         The field frame's origin (:mod:`service.frames`); default: the first home reported.
     identity : VehicleIdentity, optional
         Which vehicle to lock on to and the signing key (:mod:`service.mavlink_gate`).
-    link_loss : tuple of (str, int), optional
+    link_loss : tuple of (str, int, float), optional
         The autopilot's failsafe for losing the service, set at connect: the action
-        (``"land"``, ``"hold"``, ``"return"``) and seconds; None leaves it as it is.
+        (``"land"``, ``"hold"``, ``"return"``), the seconds without the service before it
+        (``COM_DL_LOSS_T``) and the seconds of Hold before the action (``COM_FAIL_ACT_T``);
+        None leaves the autopilot's own.
     """
 
     def __init__(
@@ -140,7 +142,7 @@ class VehicleLink:
         command_timeout_s: float,
         field_origin: Geo | None = None,
         identity: VehicleIdentity | None = None,
-        link_loss: tuple[str, int] | None = ("land", 5),
+        link_loss: tuple[str, int, float] | None = ("land", 5, 0.0),
     ):
         self.url = url
         self.identity = identity or VehicleIdentity()
@@ -390,22 +392,27 @@ class VehicleLink:
         if self.link_loss is None:
             self.state.link_loss_failsafe = "left as the autopilot has it"
             return
-        action, seconds = self.link_loss
+        action, seconds, hold = self.link_loss
         m = self.mavsdk_types
         assert m is not None
         for attempt in range(5):
             try:
                 await param.set_param_int("COM_DL_LOSS_T", int(seconds))
+                await param.set_param_float("COM_FAIL_ACT_T", float(hold))
                 await param.set_param_int("NAV_DLL_ACT", LINK_LOSS_ACTIONS[action])
                 act = await param.get_param_int("NAV_DLL_ACT")
                 after = await param.get_param_int("COM_DL_LOSS_T")
+                held = await param.get_param_float("COM_FAIL_ACT_T")
             except m.MavsdkError as error:
                 why = getattr(getattr(error, "result", None), "name", str(error))
                 self.state.link_loss_failsafe = f"not set: {why}"
                 await asyncio.sleep(1.0 + attempt)
                 continue
             names = {v: k for k, v in LINK_LOSS_ACTIONS.items()}
-            self.state.link_loss_failsafe = f"{names.get(act, act)} after {after} s without us"
+            first = f"hold {held:g} s, then " if held > 0 else ""
+            self.state.link_loss_failsafe = (
+                f"{first}{names.get(act, act)} after {after} s without us"
+            )
             log.info("drone: if the vehicle loses the service: %s", self.state.link_loss_failsafe)
             return
         log.warning("drone: link-loss failsafe %s", self.state.link_loss_failsafe)

@@ -491,7 +491,8 @@ class Autopilot:
             self.say(
                 f"Failsafe activated: entering Hold for {delay:.0f} seconds", Severity.CRITICAL
             )
-            self._enter_hold()
+            if self.mode is not FlightMode.HOLD:  # as on PX4: a goto already in Hold goes on
+                self._enter_hold()
             self._delayed = (replace(failsafe, delayed=False), self.link_now + delay)
             return
         if failsafe.announce:

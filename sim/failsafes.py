@@ -7,8 +7,10 @@ under 0.5 m/s.
 Failsafes (:class:`FailsafeMonitor`), checked every control step; each asks the mode machine
 for an action (``"hold"``, ``"land"``, ``"rtl"`` or ``"none"``: warn only), once per event:
 
-* ground-station link (``NAV_DLL_ACT``): no GCS heartbeat for ``gcs_loss_timeout_s`` link
-  seconds after one was heard;
+* ground-station link (``NAV_DLL_ACT``): no GCS heartbeat for :data:`GCS_HEARD_S` plus
+  ``gcs_loss_timeout_s`` link seconds after one was heard (PX4 counts a ground station as
+  there until 2.5 s after its last heartbeat, then waits COM_DL_LOSS_T: measured on PX4
+  SITL, the failsafe came 2-2.7 s later than COM_DL_LOSS_T after the service died);
 * offboard setpoints (``COM_OBL_RC_ACT``): in offboard, none for ``offboard_loss_timeout_s``;
 * geofence (``GF_ACTION``): outside ``geofence_radius`` / ``geofence_altitude`` of home;
 * battery: a warning below ``battery_low``, a landing below ``battery_critical``.
@@ -23,6 +25,9 @@ from dataclasses import dataclass
 from .px4_types import AutopilotConfig, Severity
 
 Say = Callable[[str, Severity], object]
+GCS_HEARD_S = 2.5
+"""How long after its last heartbeat a ground station still counts as there (PX4's
+``telemetry_status`` HEARTBEAT_TIMEOUT_US) before COM_DL_LOSS_T starts."""
 
 
 def inside_fence(
@@ -129,7 +134,7 @@ class FailsafeMonitor:
         """
         actions: list[FailsafeAction] = []
         if self._gcs_last is not None and not self.gcs_lost:
-            if link_now - self._gcs_last > config.gcs_loss_timeout_s:
+            if link_now - self._gcs_last > GCS_HEARD_S + config.gcs_loss_timeout_s:
                 self.gcs_lost = True
                 self.say("Connection to ground station lost", Severity.CRITICAL)
                 if flying and config.gcs_loss_action != "none":

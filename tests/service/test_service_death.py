@@ -4,8 +4,8 @@ with ``pantomime serve`` as a real process.
 Before: SIGKILL or SIGTERM during a summon at 4.5 m/s, the vehicle flew on to the summon
 target (48 m) and held there; SIGTERM exited in 0.62 s without a brake; a 10 s link cut
 during a summon, the vehicle finished the summon. Now the service sets the autopilot's
-link-loss failsafe at connect (land after 5 s without it; the autopilot holds 5 s first, as
-PX4's COM_FAIL_ACT_T), and on SIGTERM it brakes before it exits.
+link-loss failsafe at connect (land once it has not heard the service for 5 s, without
+PX4's Hold first), and on SIGTERM it brakes before it exits.
 
 Each scenario flies the simulated vehicle north at 4.5 m/s towards a point 60 m away (a
 summon under way; the simulator is told directly, the service only watches), then does
@@ -98,21 +98,23 @@ def test_sigterm_brakes_before_the_service_exits(world):
     assert "stopping: ok" in log.read_text()
 
 
-def test_sigkill_holds_after_the_link_loss_time_then_lands(world):
+def test_sigkill_lands_the_vehicle_after_the_link_loss_time(world):
+    """No Hold first (COM_FAIL_ACT_T = 0): PX4's Hold does not stop a goto under way."""
     sim, service, _ = world
     _flying_north(sim)
     at_kill = sim.vehicles[0].state.position[0]
     service.kill()
-    samples = _follow(sim, 13.0)
-    hold = _first(samples, lambda s: s[0] > 1.0 and s[2] < 0.3)
+    samples = _follow(sim, 12.0)
     land = _first(samples, lambda s: s[3] == "LAND")
-    print(f"SIGKILL at {at_kill:.1f} m north: holding {hold} then landing {land}")
-    assert hold is not None and 5.0 <= hold[0] < 8.5, samples[::10]
-    assert hold[1] - at_kill < 5.5 * SPEED and hold[1] < TARGET_N  # never reached the target
-    assert land is not None and 9.0 <= land[0] < 11.5  # MAVSDK beats at 1 Hz: up to 1 s less
+    still = _first(samples, lambda s: s[0] > 1.0 and s[2] < 0.3)
+    print(f"SIGKILL at {at_kill:.1f} m north: landing {land}, still {still}")
+    # PX4: the station counts 2.5 s after its last heartbeat (1 Hz), then COM_DL_LOSS_T 5 s
+    assert land is not None and 6.5 <= land[0] < 9.5, samples[::10]
+    assert still is not None and still[0] - land[0] < 3.0
+    assert still[1] < TARGET_N - 10  # never reached the target
 
 
-def test_a_link_cut_of_ten_seconds_holds_the_vehicle_and_it_comes_back_landing(world):
+def test_a_link_cut_of_ten_seconds_lands_the_vehicle_and_it_goes_on_landing(world):
     sim, _, _ = world
     _flying_north(sim)
     at_cut = sim.vehicles[0].state.position[0]
@@ -120,9 +122,9 @@ def test_a_link_cut_of_ten_seconds_holds_the_vehicle_and_it_comes_back_landing(w
     samples = _follow(sim, 10.0)
     sim.links[0].cut = False
     samples += [(10.0 + t, n, v, m) for t, n, v, m in _follow(sim, 3.0)]
-    hold = _first(samples, lambda s: s[0] > 1.0 and s[2] < 0.3)
     land = _first(samples, lambda s: s[3] == "LAND")
-    print(f"link cut at {at_cut:.1f} m north: holding {hold} then landing {land}")
-    assert hold is not None and 5.0 <= hold[0] < 8.5
-    assert hold[1] - at_cut < 5.5 * SPEED and max(s[1] for s in samples) < TARGET_N
-    assert samples[-1][3] == "LAND"  # the landing the failsafe began goes on
+    still = _first(samples, lambda s: s[0] > 1.0 and s[2] < 0.3)
+    print(f"link cut at {at_cut:.1f} m north: landing {land}, still {still}")
+    assert land is not None and 6.5 <= land[0] < 9.5
+    assert still is not None and max(s[1] for s in samples) < TARGET_N - 10
+    assert samples[-1][3] == "LAND"  # the landing the failsafe began goes on, link back

@@ -177,7 +177,7 @@ async def test_signed_both_ways_and_an_unsigned_vehicle_is_refused():
 async def test_the_vehicle_is_told_to_hold_then_land_if_it_loses_the_service():
     port = free_udp_port()
     with running(SimSettings(base_port=port, speed=4.0, estimator_ready_s=0.5)) as sim:
-        drone = Drone(f"udpin://127.0.0.1:{port}", DroneSettings(link_loss=("land", 5)))
+        drone = Drone(f"udpin://127.0.0.1:{port}", DroneSettings(link_loss=("land", 5, 0.0)))
         await drone.start()
         try:
             assert await until(lambda: "after" in drone.state.link_loss_failsafe, 20)

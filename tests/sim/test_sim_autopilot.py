@@ -195,17 +195,20 @@ def test_lost_offboard_can_land_instead():
 def test_lost_ground_station_returns_or_lands(action, mode):
     v = flying(gcs_loss_action=action, gcs_loss_timeout_s=3.0)
     ap = v.autopilot
-    ap.reposition(20.0, 0.0)
+    ap.reposition(60.0, 0.0)
     ap.gcs_heartbeat()
     for _ in range(4):
         v.advance(0.5)
         ap.gcs_heartbeat()
     assert ap.mode is FlightMode.HOLD
-    v.advance(3.5)  # heartbeats stop: PX4 holds COM_FAIL_ACT_T (5 s) first...
+    v.advance(2.4)  # heartbeats stop: PX4 counts the station as there 2.5 s more...
+    assert not ap.failsafe
+    v.advance(3.6)  # ... then COM_DL_LOSS_T, then Hold for COM_FAIL_ACT_T (5 s) first...
     assert ap.mode is FlightMode.HOLD and ap.failsafe
-    assert math.hypot(*v.state.velocity[:2]) < 3.0  # braking, not flying on to the goto
+    assert math.hypot(*v.state.velocity[:2]) > 1.0  # PX4's Hold does not stop the goto
     assert "Failsafe activated: entering Hold for 5 seconds" in texts(v)
     v.advance(5.0)  # ... then acts
+    assert v.state.position[0] > 30.0  # the goto went on meanwhile, as on PX4
     assert ap.mode is mode
     assert "Connection to ground station lost" in texts(v)
     ap.gcs_heartbeat()
@@ -269,7 +272,7 @@ def test_the_ground_station_back_during_the_hold_cancels_the_failsafe():
     v = flying(gcs_loss_action="land", gcs_loss_timeout_s=3.0)
     ap = v.autopilot
     ap.gcs_heartbeat()
-    v.advance(3.5)
+    v.advance(6.0)
     assert ap.mode is FlightMode.HOLD and ap.failsafe
     v.advance(2.0)
     ap.gcs_heartbeat()  # back within COM_FAIL_ACT_T: no landing, it holds
