@@ -274,6 +274,7 @@ def _memory_under_new_names(minutes: float) -> list[dict]:
              first, "MB", command),
         _row(f"resident memory after {memory[-1][0]:.0f} s", last, "MB", command),
         _row("growth between those samples", round(last - first, 1), "MB", command),
+        _row("every sample (s: MB)", ", ".join(f"{t:.0f}: {m}" for t, m in memory), "", command),
         _row("per-user skeleton schedule entries left (runtime._skeleton_due)", int(due),
              "entries", command),
     ]  # fmt: skip

@@ -108,6 +108,7 @@ async def _demo(mimes: tuple[str, ...], args: argparse.Namespace) -> int:
     # 7-12 s to take off and 8-10 s to fly a summon (docs/sim.md).
     track, segments = scripted_session(mimes, idle=PAUSE_S, random_state=args.seed)
     token = secrets.token_urlsafe(16)
+    read_token = secrets.token_urlsafe(12)  # printed: the console needs one to show anything
     endpoint = loopback_endpoint()
     log = DemoLog()
     print(f"recogniser: trained on the {args.library} library ({', '.join(model.classes)})")
@@ -122,13 +123,17 @@ async def _demo(mimes: tuple[str, ...], args: argparse.Namespace) -> int:
         settings = ServiceSettings(
             port=0,
             token=token,
+            read_token=read_token,
             drone_url=vehicle,
             zenoh_listen=[endpoint],
             gesture_control=True,
         )
         async with serving(settings, model=model, config=config) as (service, url):
             print(f"service: REST {url}/docs, Zenoh {endpoint}, vehicle {settings.drone_url}")
-            print(f"watch it in the operator's console: {url}/console/")
+            print(
+                f"watch it in the operator's console: {url}/console/ "
+                f"(type the read token {read_token})"
+            )
             assert service.drone is not None
             if not await service.drone.wait_connected(30.0):
                 print(f"demo FAILED: no vehicle connected on {vehicle}")

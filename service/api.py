@@ -44,6 +44,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, RedirectResponse, Response, StreamingResponse
 from fastapi.staticfiles import StaticFiles
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictBool
+from starlette.background import BackgroundTask
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from contract.keys import USER_PATTERN, check_user
@@ -162,12 +163,12 @@ async def require_reader(
 
 Operator = Annotated[str, Depends(require_token)]
 
-open_ = APIRouter(tags=["read"])
+public = APIRouter(tags=["read"])
 read = APIRouter(tags=["read"], dependencies=[Depends(require_reader)], responses=_documented(401))
 control = APIRouter(prefix="/control", tags=["control"], responses=_documented(401, 503))
 
 
-@open_.get("/health")
+@public.get("/health")
 async def health(service: ServiceDep) -> dict:
     drone = service.drone
     return {
@@ -282,12 +283,15 @@ async def events(request: Request, service: ServiceDep) -> StreamingResponse:
         raise HTTPException(429, "too many event streams open", {"Retry-After": "5"})
     streams[client] = streams.get(client, 0) + 1
     queue = service.listen()
+    still_open = [True]
 
-    def closed() -> None:
-        service.unlisten(queue)
-        streams[client] -= 1
-        if not streams[client]:
-            del streams[client]
+    def closed() -> None:  # from the stream's end, or after the response (a disconnect
+        if still_open[0]:  # before the stream began never runs the stream's own finally)
+            still_open[0] = False
+            service.unlisten(queue)
+            streams[client] -= 1
+            if not streams[client]:
+                del streams[client]
 
     async def stream():
         try:
@@ -305,11 +309,9 @@ async def events(request: Request, service: ServiceDep) -> StreamingResponse:
         finally:
             closed()
 
-    try:
-        return StreamingResponse(stream(), media_type="text/event-stream")
-    except BaseException:
-        closed()
-        raise
+    return StreamingResponse(
+        stream(), media_type="text/event-stream", background=BackgroundTask(closed)
+    )
 
 
 @control.get("", responses={401: {}, 503: {}}, dependencies=[Depends(require_reader)])
@@ -371,7 +373,7 @@ def create_app(service: Service) -> FastAPI:
     app.add_exception_handler(StarletteHTTPException, _http_error)
     app.state.service = service
     app.state.event_streams = {}  # client address -> open /events streams
-    app.include_router(open_)
+    app.include_router(public)
     app.include_router(read)
     app.include_router(control)
 

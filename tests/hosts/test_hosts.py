@@ -12,20 +12,25 @@ vehicle    ``pantomime sim run`` hovering 5 m up, sending MAVLink to the service
 (this)     the test process, on the switch too: REST calls, an operator's Zenoh session
 =========  ==================================================================================
 
-Scenarios, in order: both services answer the same queries; the tracker's host cut off (the
+Scenarios, in order: both services answer the same queries; the attacks of issue 19 from
+the network (a tracker on another user's keys, a service login read and spoken with from
+another host, the browser surface, a spoofed vehicle); the tracker's host cut off (the
 drone hovers: the stall failsafe) and back (the stream resumes); the router killed and
 restarted (clients reconnect, the stream resumes); the vehicle's link cut and restored (a
-stop asked for meanwhile goes out when it is back, nothing stale flies). About 90 s.
+stop asked for meanwhile goes out when it is back, nothing stale flies); last, the service
+killed (the vehicle lands by the failsafe the service set at connect). About 2 minutes.
 Run with ``make hosts-test`` (root; skipped with the reason where namespaces cannot be made).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import shutil
 import signal
+import socket
 import sys
 import time
 from pathlib import Path
@@ -54,7 +59,9 @@ PASSWORDS = {
     "tracker": "tracker-password",
     "operator": "operator-password",
     "bob-cam": "bob-tracker-password",
+    "pantomime3": "service3-password",  # a service login for bob only, no service running
 }
+SERVICES = {"pantomime": ["*"], "pantomime2": ["*"], "pantomime3": ["bob"]}
 TRACKERS = {"tracker": ["alice"], "bob-cam": ["bob"]}  # each tracker login its own people
 ZENOH, REST, MAVLINK = 7447, 8000, 14540
 
@@ -80,6 +87,8 @@ class Deployment:
         self.users.write_text("".join(f"{u}:{p}\n" for u, p in PASSWORDS.items()))
         self.rest = f"http://{self.addr['service']}:{REST}"
         self.rest2 = f"http://{self.addr['service2']}:{REST}"
+        self.flight_log = tmp / "flight.csv"
+        self.services: dict[str, object] = {}
         self.router_kind = "zenohd" if zenohd_binary() else "python"
 
     def log(self, name: str) -> Path:
@@ -87,7 +96,7 @@ class Deployment:
 
     def start_router(self) -> None:
         listen = [self.router_endpoint]
-        policy = AccessPolicy(self.users, ("pantomime", "pantomime2"), TRACKERS)
+        policy = AccessPolicy(self.users, SERVICES, TRACKERS)
         binary = zenohd_binary()
         if binary:
             config = self.tmp / "zenohd.json5"
@@ -96,7 +105,8 @@ class Deployment:
         else:
             argv = [sys.executable, "-m", "cli", "router", "--listen", listen[0],
                     "--users-file", str(self.users), "--services", "pantomime,pantomime2",
-                    "--trackers", "tracker=alice", "--trackers", "bob-cam=bob"]  # fmt: skip
+                    "--services", "pantomime3=bob", "--trackers", "tracker=alice",
+                    "--trackers", "bob-cam=bob"]  # fmt: skip
         self.router = self.net.start("router", argv, self.log("router"))
         assert poll_until(lambda: reachable(self.addr["router"], ZENOH), 30), self.tail("router")
 
@@ -119,7 +129,7 @@ class Deployment:
         )
         env = {"PANTOMIME_TOKEN": TOKEN, "PANTOMIME_ZENOH_PASSWORD": PASSWORDS[user]}
         argv = [sys.executable, "-m", "cli", "serve", "--config", str(settings)]
-        self.net.start(host, argv, self.log(host), env)
+        self.services[host] = self.net.start(host, argv, self.log(host), env)
 
     def start(self) -> None:
         self.start_router()
@@ -128,7 +138,8 @@ class Deployment:
         self.net.start(
             "vehicle",
             [sys.executable, "-m", "cli", "sim", "run", "--host", self.addr["service"],
-             "--base-port", str(MAVLINK), "--ready-after", "0.5", "--start-in-air", "5"],
+             "--base-port", str(MAVLINK), "--ready-after", "0.5", "--start-in-air", "5",
+             "--log", str(self.flight_log)],
             self.log("vehicle"),
         )  # fmt: skip
         for url in (self.rest, self.rest2):
@@ -270,3 +281,117 @@ def test_a_stop_asked_for_while_the_vehicle_link_is_down_goes_out_when_it_is_bac
     assert flown <= {"stop", "hover"}  # nothing stale: no take-off, summon, circle, land
     drone = world.drone()
     assert drone["in_air"] and _speed(drone) < 0.3
+
+
+# -- issue 19: the attacks, from the network ----------------------------------------------------
+
+
+def _session(world, user: str):
+    credentials = Credentials(user, PASSWORDS[user])
+    return zenoh.open(make_config("client", connect=[world.router_endpoint], credentials=credentials))
+
+
+def test_a_tracker_puts_on_another_users_keys_in_vain(world):
+    """Finding 1 and 8: bob's tracker on alice's joints (a take-off, stamped 4 s ahead, a
+    position far out) and on her view."""
+    from contract.payload import encode_frame
+    from tracker.scripted_mime import scripted_session
+
+    track, _ = scripted_session(("take_off",), random_state=7)
+    with _session(world, "bob-cam") as bob:
+        joints = bob.declare_publisher(keys.joints("alice"))
+        assert poll_until(lambda: joints.matching_status.matching, 10)  # a listener is there
+        for i, frame in enumerate(track.positions[:90]):
+            joints.put(encode_frame(time.monotonic() + 4.0 + i / 30, frame, user_ned=(9, 9, 0)))
+            time.sleep(1 / 30)
+        bob.put(keys.view("alice"), b"\xff\xd8\xff bob's picture")
+        list(bob.get(keys.behaviour("alice"), timeout=5.0))  # after its puts
+    time.sleep(1.0)
+    current = world.get(world.rest, "/behaviour/alice")
+    assert current is not None and current["user_ned"] is None  # none of bob's frames in
+    history = world.get(world.rest, "/history/alice?limit=200") or []
+    assert not any(d["user_ned"] for d in history)
+    assert world.get(world.rest, "/view/alice") is None  # 404: no view of alice at all
+
+
+def test_a_service_login_from_another_host_reads_and_speaks_for_its_own_users_only(world):
+    """Finding 9: a service's login used from another host read every joint frame and
+    answered the behaviour query. ``pantomime3`` serves bob only."""
+    heard: list[str] = []
+    with _session(world, "pantomime3") as thief:
+        thief.declare_subscriber(keys.ALL_JOINTS, lambda s: heard.append(str(s.key_expr)))
+        thief.declare_queryable(
+            keys.ALL_BEHAVIOURS, lambda q: q.reply(keys.behaviour("alice"), b'{"forged": 1}')
+        )
+        thief.put(keys.behaviour("alice"), b'{"behaviour": "take_off"}')
+        time.sleep(2.0)  # alice's tracker streams meanwhile
+        with _session(world, "operator") as operator:
+            every = zenoh.ConsolidationMode.NONE
+            replies = [
+                r.ok.payload.to_bytes()
+                for r in operator.get(keys.behaviour("alice"), timeout=5.0, consolidation=every)
+                if r.ok
+            ]  # fmt: skip
+    assert heard == []  # not one of alice's frames
+    assert replies and all(b"forged" not in r for r in replies)
+
+
+def test_the_browser_surface_from_another_host(world):
+    """Finding 5 and 7, over the network: no read without a token, no cross-origin stop, no
+    foreign Host, event streams bounded per client."""
+    assert httpx.get(world.rest + "/metrics", timeout=5).status_code == 401
+    assert httpx.get(world.rest + "/view/alice", timeout=5).status_code == 401
+    evil = {"Origin": "http://evil.example", "Content-Type": "text/plain"}
+    assert httpx.post(world.rest + "/control/stop", headers=evil, timeout=5).status_code == 403
+    host = {"Host": "evil.example"}
+    assert httpx.get(world.rest + "/health", headers=host, timeout=5).status_code == 400
+    auth = {"Authorization": f"Bearer {TOKEN}"}
+    with httpx.Client(timeout=5) as http, contextlib.ExitStack() as streams:
+        codes = [
+            streams.enter_context(http.stream("GET", world.rest + "/events", headers=auth)).status_code
+            for _ in range(5)
+        ]  # fmt: skip
+    assert codes == [200, 200, 200, 200, 429]  # 4 a client
+
+
+def test_a_spoofed_vehicle_on_the_network_is_refused(world):
+    """Finding 4: a host that sends heartbeats as system 1 and positions 1 km north to the
+    service's MAVLink port is never the vehicle."""
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from sim.vehicle import PX4_HOME
+
+    before = world.drone().get("refused_messages", 0)
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    lat, lon, alt = PX4_HOME
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        for i in range(40):
+            for msg in (
+                mav.heartbeat_encode(2, 12, 0x9D, 0, 4),
+                mav.global_position_int_encode(i * 50, int((lat + 0.009) * 1e7), int(lon * 1e7),
+                                               int((alt + 5) * 1000), 5000, 0, 0, 0, 0),  # fmt: skip
+            ):
+                sock.sendto(msg.pack(mav), (world.addr["service"], MAVLINK))
+                mav.seq = (mav.seq + 1) % 256
+            time.sleep(0.05)
+    drone = world.drone()
+    assert drone["connected"] and abs(drone["field_ned"][0]) < 20.0  # not 1 km north
+    assert drone["refused_messages"] > before
+    assert drone["vehicle"].startswith("system 1 component 1 at " + world.addr["vehicle"])
+
+
+def test_the_service_killed_the_vehicle_lands_by_its_own_failsafe(world):
+    """Finding 10, last (it ends the deployment): SIGKILL to the service; the vehicle's own
+    link-loss failsafe, set by the service at connect, lands it (it used to hover on)."""
+    from sim.flightlog import read_flight_log
+
+    assert "land after 5 s" in world.drone()["link_loss_failsafe"]
+    killed = time.monotonic()
+    world.services["service"].send_signal(signal.SIGKILL)
+
+    def mode() -> str:
+        rows = read_flight_log(world.flight_log)
+        return rows[-1]["mode"] if rows else ""
+
+    assert poll_until(lambda: mode() == "LAND", 20), mode()
+    assert 5.0 < time.monotonic() - killed < 12.0

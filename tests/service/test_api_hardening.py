@@ -229,7 +229,13 @@ def test_event_streams_are_bounded_in_all_and_by_client(model):
                 await asyncio.sleep(0.2)
                 async with http.stream("GET", "/events", headers=GOOD) as again:
                     codes.append(again.status_code)
-        return codes, listening, stop.status_code
+                for _ in range(6):  # streams closed at once give their place back
+                    async with http.stream("GET", "/events", headers=GOOD) as brief:
+                        codes.append(brief.status_code)
+                await asyncio.sleep(0.2)
+                left = len(service._listeners)
+        return codes, listening, stop.status_code, left
 
-    codes, listening, stop = asyncio.run(scenario())
-    assert codes == [200, 200, 429, 200] and listening == 2 and stop == 200
+    codes, listening, stop, left = asyncio.run(scenario())
+    assert codes == [200, 200, 429, 200] + [200] * 6 and listening == 2 and stop == 200
+    assert left == 0

@@ -153,3 +153,75 @@ def test_random_zenoh_traffic_breaks_nothing_and_every_frame_counts(hovering):
     assert {i["action"] for i in service.intents} == {"stop"}
     assert service.drone.state.in_air and math.dist(sim.vehicles[0].state.position, before) < 1.0
     assert httpx.get(f"{url}/health").status_code == 200
+
+
+# -- issue 19 ------------------------------------------------------------------------------------
+
+
+def test_random_stamps_on_a_live_pilots_key_never_lock_her_out(hovering):
+    """Findings 1b and 2: frames on alice's key stamped far past, far future, a few seconds
+    ahead or behind her clock, one after every second real frame, while she streams a mime
+    in real time: every one of her frames is accepted, none of the others."""
+    import time
+
+    _, service, _, endpoint = hovering
+    hub = service.hub
+    rng = np.random.default_rng(SEED + 1)
+    track, _ = scripted_session(("hover",), random_state=3)
+    accepted, rejected = hub.metrics.frames_accepted, hub.metrics.frames_rejected
+    with zenoh.open(make_config("peer", connect=[endpoint])) as pilot:
+        with zenoh.open(make_config("peer", connect=[endpoint])) as forger:
+            mine = pilot.declare_publisher(keys.joints("dora"))
+            assert wait_for_subscriber(mine, 10)
+            clock0 = time.monotonic()
+            n = min(track.n_frames, 120)
+            for i in range(n):
+                t = clock0 + i / 30
+                mine.put(encode_frame(t, track.positions[i], i))
+                if i % 2:
+                    lie = float(rng.choice([-1e12, 1e11, 4.9, -100.0, 3.0, -3.0, 1.6, 60.0]))
+                    stamp = lie if abs(lie) > 1e10 else t + lie
+                    forger.put(keys.joints("dora"), encode_frame(stamp, rng.normal(size=(11, 3))))
+                time.sleep(max(0.0, clock0 + (i + 1) / 30 - time.monotonic()))
+            drain(pilot, "dora")
+            drain(forger, "dora")
+    assert poll_until(lambda: hub.metrics.frames_in >= accepted + rejected + n + n // 2, 10)
+    assert hub.metrics.frames_accepted - accepted == n  # hers, all
+    assert hub.metrics.frames_rejected - rejected == n // 2  # the forger's, all
+    assert hub.seconds_since_frame("dora") < 5.0
+
+
+def test_a_tracker_fuzzing_every_key_reaches_only_its_own_user(tmp_path):
+    """Finding 1, 3 and 8 with credentials: tracker ``bob-cam`` puts random payloads on
+    random users' joint and view keys; only bob's arrive, so it can neither fly alice's
+    drone nor fill the service's table."""
+    from contract.session import Credentials
+
+    users = tmp_path / "users.txt"
+    users.write_text("pantomime:service-secret\nbob-cam:bob-tracker-pw\n")
+    endpoint = loopback_endpoint()
+    rng = np.random.default_rng(SEED + 2)
+    settings = dict(
+        drone_url=None, zenoh_listen=[endpoint], zenoh_users_file=users,
+        zenoh_services=["pantomime"], zenoh_trackers={"bob-cam": ["bob"]},
+    )  # fmt: skip
+    with service_in_thread(**settings) as (service, _):
+        creds = Credentials("bob-cam", "bob-tracker-pw")
+        with zenoh.open(make_config("client", connect=[endpoint], credentials=creds)) as bob:
+            probe = bob.declare_publisher(keys.joints("bob"))
+            assert wait_for_subscriber(probe, 10)
+            bobs = 0
+            for i in range(600):
+                user = str(rng.choice(["alice", "bob", "carol", f"x{i}", "bob-2", "bo"]))
+                kind = "joints" if rng.integers(4) else "view"
+                payload = (
+                    encode_frame(100.0 + i / 30, rng.normal(size=(11, 3)))
+                    if kind == "joints"
+                    else b"\xff\xd8\xff" + rng.bytes(50)
+                )
+                bob.put(f"pantomime/{user}/{kind}", payload)
+                bobs += user == "bob" and kind == "joints"
+            list(bob.get(keys.behaviour("bob"), timeout=5.0))  # after its puts
+        assert poll_until(lambda: service.hub.metrics.frames_in >= bobs, 10)
+        assert service.hub.users() == ["bob"] and service.hub.metrics.frames_in == bobs
+        assert set(service._views) <= {"bob"}
