@@ -13,20 +13,21 @@ The stop under load
     ``--service-src DIR`` the service runs from another checkout (the code before the fix).
 
 Memory with the console open
-    The service in-process with one live-event listener (the console), and a flood of new
-    user names over Zenoh (one frame each, 300 a second); the service's resident memory is
-    sampled each minute. Before the fix ``runtime._skeleton_due`` kept every name for good
-    (+10.3 MB in 240 s).
+    ``pantomime serve`` (a process) with one ``/events`` stream open and read (the console),
+    and a flood of new user names over Zenoh (one frame each, 300 a second); the service's
+    resident memory is sampled each minute. Before the fix ``runtime._skeleton_due`` kept
+    every name for good (+10.3 MB in 240 s).
 
 Run: ``python -m bench.rest_load_bench [--quick] [--clients 8000] [--minutes 10]
 [--service-src DIR] [--only stop|memory]`` (the full run about 14 minutes; quick: 2,000
-clients, 2 minutes).
+clients, 2 minutes). ``DIR`` is a checkout of the code before the fix (``git archive
+0d9611e | tar -x -C DIR``); ``PANTOMIME_BENCH_BEFORE=DIR python -m bench.run --only
+rest_load_bench`` measures both in one run.
 """
 
 from __future__ import annotations
 
 import argparse
-import asyncio
 import os
 import resource
 import signal
@@ -118,14 +119,19 @@ def _timings(port: int, n: int) -> tuple[list[float], list[float]]:
     return stops, reads
 
 
-def _serve(port: int, mavlink: int, source: str | None, log: Path) -> subprocess.Popen:
-    env = {**os.environ, "PANTOMIME_TOKEN": TOKEN, "PANTOMIME_ZENOH_LISTEN": "[]"}
+def _serve(
+    port: int, mavlink: int | None, source: str | None, log: Path, zenoh_listen: str = ""
+) -> subprocess.Popen:
+    """``pantomime serve`` on ``port`` (from ``source``, a checkout, if given)."""
+    listen = f'["{zenoh_listen}"]' if zenoh_listen else "[]"
+    env = {**os.environ, "PANTOMIME_TOKEN": TOKEN, "PANTOMIME_ZENOH_LISTEN": listen}
     if source is None:
         env["PANTOMIME_READ_TOKEN"] = READ_TOKEN
     else:  # the code before the fix has no read token
         env["PYTHONPATH"] = source
+    drone = f"udpin://127.0.0.1:{mavlink}" if mavlink is not None else ""
     argv = [sys.executable, "-m", "cli", "serve", "--port", str(port),
-            "--drone-url", f"udpin://127.0.0.1:{mavlink}", "--log-level", "WARNING"]  # fmt: skip
+            "--drone-url", drone, "--log-level", "WARNING"]  # fmt: skip
     return subprocess.Popen(
         argv, env=env, cwd=source or None, stdout=log.open("w"), stderr=subprocess.STDOUT,
         preexec_fn=_raise_file_limit,
@@ -145,16 +151,7 @@ def _stop_under_load(clients: int, source: str | None) -> list[dict]:
         service = _serve(port, mavlink, source, Path(tmp) / "service.log")
         attacker = None
         try:
-            deadline = time.monotonic() + 90
-            while True:
-                try:
-                    _http(port, b"GET /health HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
-                    break
-                except OSError:
-                    if time.monotonic() > deadline or service.poll() is not None:
-                        why = (Path(tmp) / "service.log").read_text()[-2000:]
-                        raise RuntimeError(why) from None
-                    time.sleep(0.3)
+            _wait_for_rest(port, service, Path(tmp) / "service.log")
             time.sleep(3.0)  # the vehicle connects
             quiet_stops, quiet_reads = _timings(port, 20)
             attacker = subprocess.Popen(
@@ -200,6 +197,18 @@ def _stop_under_load(clients: int, source: str | None) -> list[dict]:
     ]  # fmt: skip
 
 
+def _wait_for_rest(port: int, service: subprocess.Popen, log: Path) -> None:
+    deadline = time.monotonic() + 90
+    while True:
+        try:
+            _http(port, b"GET /health HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
+            return
+        except OSError:
+            if time.monotonic() > deadline or service.poll() is not None:
+                raise RuntimeError(log.read_text()[-2000:]) from None
+            time.sleep(0.3)
+
+
 def _rss_mb(pid: int) -> float:
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("VmRSS:"):
@@ -211,28 +220,38 @@ def _row(quantity: str, value, unit: str, command: str) -> dict:
     return {"quantity": quantity, "value": value, "unit": unit, "command": command}
 
 
-def _memory_under_new_names(minutes: float) -> list[dict]:
-    """In-process service, one listener, 300 new user names a second for ``minutes``."""
+def _memory_under_new_names(minutes: float, source: str | None) -> list[dict]:
+    """``pantomime serve`` (a process) with the console's stream open (one ``/events``
+    client reading everything), and 300 new user names a second over Zenoh, one frame each,
+    for ``minutes``; the service's resident memory each minute."""
     import zenoh
 
     from contract import keys
     from contract.payload import encode_frame
     from contract.session import make_config
     from recogniser.joints import JOINTS
-    from recogniser.model import BehaviourModel
-    from recogniser.pipeline import fit_library
-    from recogniser.synthetic_flights import synthetic_behaviours
-    from service.main import serving
-    from service.settings import ServiceSettings
-    from service.testing import loopback_endpoint
 
-    command = f"{COMMAND} --only memory --minutes {minutes:g}"
-    pipeline, config = fit_library(synthetic_behaviours(40, random_state=0))
-    model = BehaviourModel.from_pipeline(pipeline)
-    endpoint = loopback_endpoint()
+    where = "" if source is None else f" --service-src {source}"
+    command = f"{COMMAND} --only memory --minutes {minutes:g}{where}"
+    label = "before the fix" if source is not None else "now"
+    port, zport = _free_port(), _free_port()
+    endpoint = f"tcp/127.0.0.1:{zport}"
     frame = encode_frame(0.0, np.zeros((len(JOINTS), 3)))
     samples: list[tuple[float, float]] = []
     done = threading.Event()
+
+    def console() -> None:  # the console's stream: read everything, as the page does
+        request = (f"GET /events HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+                   f"Authorization: Bearer {TOKEN}\r\n\r\n").encode()  # fmt: skip
+        with socket.create_connection(("127.0.0.1", port), timeout=5) as s:
+            s.sendall(request)
+            s.settimeout(1.0)
+            while not done.is_set():
+                try:
+                    if not s.recv(65536):
+                        return
+                except TimeoutError:
+                    continue
 
     def flood() -> None:
         with zenoh.open(make_config(connect=[endpoint])) as session:
@@ -245,50 +264,52 @@ def _memory_under_new_names(minutes: float) -> list[dict]:
                 if delay > 0:
                     time.sleep(delay)
 
-    async def scenario() -> None:
-        settings = ServiceSettings(port=0, drone_url=None, zenoh_listen=[endpoint])
-        async with serving(settings, model=model, config=config) as (service, _):
-            queue = service.listen()
-
-            async def drain() -> None:
-                while True:
-                    await queue.get()
-
-            reader = asyncio.create_task(drain())
-            thread = threading.Thread(target=flood, daemon=True)
-            thread.start()
+    with tempfile.TemporaryDirectory() as tmp:
+        log = Path(tmp) / "service.log"
+        service = _serve(port, None, source, log, zenoh_listen=endpoint)
+        try:
+            _wait_for_rest(port, service, log)
+            threads = [threading.Thread(target=f, daemon=True) for f in (console, flood)]
+            for thread in threads:
+                thread.start()
             t0 = time.monotonic()
             while time.monotonic() - t0 < minutes * 60:
-                await asyncio.sleep(min(60.0, minutes * 60 / 4))
-                samples.append((time.monotonic() - t0, _rss_mb(os.getpid())))
+                time.sleep(min(60.0, minutes * 60 / 4))
+                samples.append((time.monotonic() - t0, _rss_mb(service.pid)))
+        finally:
             done.set()
-            thread.join(10)
-            reader.cancel()
-            samples.append((-1.0, float(len(service._skeleton_due))))
-
-    asyncio.run(scenario())
-    *memory, (_, due) = samples
-    first, last = memory[0][1], memory[-1][1]
+            if service.poll() is None:
+                service.send_signal(signal.SIGINT)
+            try:
+                service.wait(20)
+            except subprocess.TimeoutExpired:
+                service.kill()
+    (t_first, first), (t_last, last) = samples[0], samples[-1]
     return [
-        _row(f"resident memory after {memory[0][0]:.0f} s of new names, console open",
+        _row(f"service memory after {t_first:.0f} s of new names, console open ({label})",
              first, "MB", command),
-        _row(f"resident memory after {memory[-1][0]:.0f} s", last, "MB", command),
-        _row("growth between those samples", round(last - first, 1), "MB", command),
-        _row("every sample (s: MB)", ", ".join(f"{t:.0f}: {m}" for t, m in memory), "", command),
-        _row("per-user skeleton schedule entries left (runtime._skeleton_due)", int(due),
-             "entries", command),
+        _row(f"service memory after {t_last:.0f} s ({label})", last, "MB", command),
+        _row(f"growth between those samples ({label})", round(last - first, 1), "MB", command),
+        _row(f"every sample ({label})", ", ".join(f"{t:.0f} s: {m}" for t, m in samples), "MB",
+             command),
     ]  # fmt: skip
 
 
 def measure(quick: bool = False, clients: int | None = None, minutes: float | None = None,
             service_src: str | None = None, only: str | None = None) -> list[dict]:  # fmt: skip
+    """The rows; ``make bench`` also measures the code before the fix when
+    ``PANTOMIME_BENCH_BEFORE`` names its checkout (the peer in the same run)."""
     clients = clients or (2000 if quick else 8000)
     minutes = minutes or (2.0 if quick else 10.0)
+    before = os.environ.get("PANTOMIME_BENCH_BEFORE")
+    if service_src is None and before:
+        rows = measure(quick, clients, minutes, None, only)
+        return rows + measure(quick, clients, minutes, before, only)
     rows: list[dict] = []
     if only in (None, "stop"):
         rows += _stop_under_load(clients, service_src)
     if only in (None, "memory"):
-        rows += _memory_under_new_names(minutes)
+        rows += _memory_under_new_names(minutes, service_src)
     return rows
 
 

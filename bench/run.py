@@ -26,6 +26,7 @@ MODULES = (
     "flight_bench",
     "console_bench",
     "people_bench",
+    "rest_load_bench",
 )
 
 
