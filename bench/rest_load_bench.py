@@ -302,14 +302,13 @@ def measure(quick: bool = False, clients: int | None = None, minutes: float | No
     clients = clients or (2000 if quick else 8000)
     minutes = minutes or (2.0 if quick else 10.0)
     before = os.environ.get("PANTOMIME_BENCH_BEFORE")
-    if service_src is None and before:
-        rows = measure(quick, clients, minutes, None, only)
-        return rows + measure(quick, clients, minutes, before, only)
+    sources = [service_src] if service_src is not None or not before else [None, before]
     rows: list[dict] = []
-    if only in (None, "stop"):
-        rows += _stop_under_load(clients, service_src)
-    if only in (None, "memory"):
-        rows += _memory_under_new_names(minutes, service_src)
+    for source in sources:
+        if only in (None, "stop"):
+            rows += _stop_under_load(clients, source)
+        if only in (None, "memory"):
+            rows += _memory_under_new_names(minutes, source)
     return rows
 
 
