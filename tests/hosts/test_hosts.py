@@ -288,7 +288,8 @@ def test_a_stop_asked_for_while_the_vehicle_link_is_down_goes_out_when_it_is_bac
 
 def _session(world, user: str):
     credentials = Credentials(user, PASSWORDS[user])
-    return zenoh.open(make_config("client", connect=[world.router_endpoint], credentials=credentials))
+    config = make_config("client", connect=[world.router_endpoint], credentials=credentials)
+    return zenoh.open(config)
 
 
 def test_a_tracker_puts_on_another_users_keys_in_vain(world):
@@ -347,10 +348,10 @@ def test_the_browser_surface_from_another_host(world):
     assert httpx.get(world.rest + "/health", headers=host, timeout=5).status_code == 400
     auth = {"Authorization": f"Bearer {TOKEN}"}
     with httpx.Client(timeout=5) as http, contextlib.ExitStack() as streams:
-        codes = [
-            streams.enter_context(http.stream("GET", world.rest + "/events", headers=auth)).status_code
-            for _ in range(5)
-        ]  # fmt: skip
+        codes = []
+        for _ in range(5):
+            stream = http.stream("GET", world.rest + "/events", headers=auth)
+            codes.append(streams.enter_context(stream).status_code)
     assert codes == [200, 200, 200, 200, 429]  # 4 a client
 
 
@@ -365,11 +366,12 @@ def test_a_spoofed_vehicle_on_the_network_is_refused(world):
     mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
     lat, lon, alt = PX4_HOME
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        far_north = int((lat + 0.009) * 1e7)  # 1 km
         for i in range(40):
+            position = (i * 50, far_north, int(lon * 1e7), int((alt + 5) * 1000), 5000, 0, 0, 0, 0)
             for msg in (
                 mav.heartbeat_encode(2, 12, 0x9D, 0, 4),
-                mav.global_position_int_encode(i * 50, int((lat + 0.009) * 1e7), int(lon * 1e7),
-                                               int((alt + 5) * 1000), 5000, 0, 0, 0, 0),  # fmt: skip
+                mav.global_position_int_encode(*position),
             ):
                 sock.sendto(msg.pack(mav), (world.addr["service"], MAVLINK))
                 mav.seq = (mav.seq + 1) % 256
