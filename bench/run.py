@@ -29,6 +29,7 @@ MODULES = (
     "flight_bench",
     "console_bench",
     "people_bench",
+    "rest_load_bench",
 )
 
 
