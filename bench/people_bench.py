@@ -1,4 +1,4 @@
-"""Issue 10's numbers: real and generated people through the deployed service, and the
+"""Issues 10 and 16: real and generated people through the deployed service, and the
 operating curve of the learnt rejection.
 
 * **Per dataset and part**, through the service's hub and safety gate with their default
@@ -6,13 +6,16 @@ operating curve of the learnt rejection.
   control on, the person in control, the stand-in drone always ready): mimes commanded,
   wrong behaviours, median stroke end to command, false motion commands and false hovers an
   hour of non-mime motion, and the failsafe's hovers. Sources and parts as
-  ``python -m evaluation.mimes`` (:mod:`evaluation.splits`).
-* **The operating curve**: mimes commanded against false commands an hour as the rejection
-  threshold sweeps (the shipped trees, :mod:`recogniser.rejection_parameters`), on the tuning
+  ``python -m evaluation.mimes`` (:mod:`evaluation.splits`), with the independent people
+  generator (:mod:`evaluation.independent`, test only) beside ours.
+* **The operating curves**: mimes commanded against false commands an hour as the rejection
+  threshold sweeps (the shipped trees, ``recogniser/data/rejection.json``), on the tuning
   part and, for information only, the test part; ``bench/operating_curve.png``, the shipped
   threshold marked. The threshold was chosen on the cross-validated tuning curve of
-  ``python -m evaluation.fit_rejection`` (each real tuning subject scored by trees fitted
-  without them); on this curve the real tuning subjects are in the trees' fit data.
+  ``python -m evaluation.fit_rejection``, whose mimes are flight-mimes; on this bench's
+  tuning curve the real tuning subjects are in the trees' fit data. The curves' generated
+  mimes are our people generator's (tuning) and ours and the independent generator's (test);
+  neither was fitted on.
 
 Windows are recorded once per recording and replayed through the real stream, hub and gate
 for every threshold (:mod:`evaluation.windows`); the bench checks on one recording of every
@@ -115,7 +118,7 @@ def measure(quick: bool = False) -> list[dict]:
     rows: list[dict] = [
         _row(
             "rejection threshold shipped (chosen on the cross-validated tuning curve)",
-            config.rejection_threshold,
+            rejection.threshold,
             "",
             "python -m evaluation.fit_rejection",
         ),
@@ -155,16 +158,16 @@ def measure(quick: bool = False) -> list[dict]:
     }
     for part, points in curves.items():
         for point in points:
-            rows.append(_curve_row(part, point, config.rejection_threshold, command))
-    plot(curves, config.rejection_threshold)
+            rows.append(_curve_row(part, point, rejection.threshold, command))
+    plot(curves, rejection.threshold)
     rows.append(_row("operating curve figure", f"bench/{PNG.name}", "", command))
     return rows
 
 
 def _curve_group(name: str) -> str | None:
-    if name == "people mimes":
+    if name == "people mimes" or name == f"{mimes.INDEPENDENT} mimes":
         return "mimes"
-    if name == "people everyday":
+    if name in ("people everyday", f"{mimes.INDEPENDENT} everyday"):
         return "everyday"
     if name in ("MSR Action3D a09 circles", "Labanotation Ges04 comehere"):
         return "real mimes"

@@ -10,7 +10,10 @@ Data (tuning parts only, :mod:`evaluation.splits`)
   neither the people generator's strokes nor our scripted person.
 * **negatives**: the everyday motion between the flight-mimes; the people generator's
   everyday sessions, seeds 100-199 (60 s each); shapes drawn in the air that are not circles
-  (:mod:`evaluation.drawn_shapes`, seeds 100-199); the real tuning parts: MSR Action3D
+  (:mod:`evaluation.drawn_shapes`, seeds 100-199), as negatives of the behaviours whose
+  flights are planar figures only (the circle: a tick or a triangle must not be one; their
+  straight parts are strokes, which mimed are take-offs, lands and summons); the real
+  tuning parts: MSR Action3D
   s01-s02 (the 19 actions other than a09, with *draw x* and *draw tick*), MSRC-12 p01-p15,
   UTKinect s01-s05. Real mimes (the MSR a09 circles of s01-s02) are **not** fitted on unless
   ``--real-weight`` is given: a behaviour added to the library has no real mimes either.
@@ -47,6 +50,7 @@ import numpy as np
 
 from contract.fitted import save_rejection, shipped_path
 from recogniser.config import RecogniserConfig
+from recogniser.flight_shape import FlightShape
 from recogniser.model import BehaviourModel
 from recogniser.rejection import MimeRejection
 from recogniser.synthetic_flights import synthetic_behaviours
@@ -126,12 +130,15 @@ def fold_of(recording: Recording) -> int:
 
 def training_set(
     groups: Mapping[str, Sequence[Recording]],
-    classes: Sequence[str],
+    model: BehaviourModel,
     real_weight: float,
     leave_out: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Features, leaders, labels and balanced weights of every labelled candidate of the fit
-    data (the real parts without fold ``leave_out``; the real mimes only if ``real_weight``)."""
+    data (the real parts without fold ``leave_out``; the real mimes only if ``real_weight``;
+    drawn shapes only where a planar behaviour leads)."""
+    classes = model.classes
+    planar = model.shaped(FlightShape.PLANAR)
     features, leaders, labels, weights = [], [], [], []
     for group in FIT_GROUPS:
         if group == REAL_MIMES and real_weight <= 0:
@@ -141,7 +148,7 @@ def training_set(
                 continue
             for hop, hop_labels in zip(recording.hops, recording.labels, strict=True):
                 for candidate, label in zip(hop.candidates, hop_labels, strict=True):
-                    if label < 0:
+                    if label < 0 or (group == FIT_SHAPES and candidate.leader not in planar):
                         continue
                     features.append(candidate.features)
                     leaders.append(classes[candidate.leader])
@@ -165,12 +172,12 @@ def balanced(leaders: np.ndarray, labels: np.ndarray, weights: np.ndarray) -> np
 
 def fit(
     groups: Mapping[str, Sequence[Recording]],
-    classes: Sequence[str],
+    model: BehaviourModel,
     real_weight: float,
     n_trees: int,
     leave_out: int | None = None,
 ) -> MimeRejection:
-    X, leaders, labels, weights = training_set(groups, classes, real_weight, leave_out)
+    X, leaders, labels, weights = training_set(groups, model, real_weight, leave_out)
     return MimeRejection.fit(X, list(leaders), labels, weights, n_trees=n_trees)
 
 
@@ -208,7 +215,7 @@ def cross_validated_curve(
     generated curve seeds (never fitted on) split among the folds' models."""
     per_fold = []
     for fold in range(FOLDS):
-        rejection = fit(groups, model.classes, real_weight, n_trees, leave_out=fold)
+        rejection = fit(groups, model, real_weight, n_trees, leave_out=fold)
         held_out = curve_groups(groups, fold)
         per_fold.append(operating_curve.sweep(held_out, model, config, rejection, thresholds))
         print(f"fold {fold} swept", file=sys.stderr)
@@ -262,7 +269,7 @@ def summary(groups: Mapping[str, Sequence[Recording]], chosen: operating_curve.P
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--real-weight", type=float, default=0.0)
-    parser.add_argument("--trees", type=int, default=100)
+    parser.add_argument("--trees", type=int, default=300)
     parser.add_argument("--motion", type=float, default=0.5, help="false motion /h allowed")
     parser.add_argument("--hover", type=float, default=3.0, help="false hovers /h allowed")
     parser.add_argument(
@@ -300,7 +307,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.cache is not None:
             flags = [a for a in flags if a not in ("--cache", str(args.cache))]
         command = " ".join([COMMAND, *flags, "--write"])
-        rejection = fit(groups, model.classes, args.real_weight, args.trees)
+        rejection = fit(groups, model, args.real_weight, args.trees)
         rejection = rejection.with_threshold(
             chosen.threshold, command, summary(groups, chosen, args)
         )

@@ -18,9 +18,11 @@ Model (one flight -> one stroke; every rule reads the flight's shape,
    facing the camera (35 %), sideways (10 %) or any orientation (20 %), each within 15
    degrees, spun about its normal at random (a figure is the same figure in any plane). Any
    other flight keeps its directions, tipped by up to 15 degrees about a horizontal axis.
-4. **Repeated** (40 %): a *stroke* flight is drawn to and fro, 3 or 5 strokes ending on a
-   forward one (beckoning, a hand pumped upwards); a closed *planar* figure (it ends within
-   0.35 of its extent of its start) is drawn 1.3-2.2 times round.
+4. **Repeated** (40 %): a *stroke* flight of a behaviour the library says may be repeated
+   (its flights flown backwards are still that behaviour: :func:`recogniser.flight_shape.
+   repeatable_behaviours`; beckoning, not a take-off, whose backward stroke is a land) is
+   drawn to and fro, 3 or 5 strokes ending on a forward one; a closed *planar* figure (it
+   ends within 0.35 of its extent of its start) is drawn 1.3-2.2 times round.
 5. **Size**: the person's miniature of the drone's world, ``k`` metres of hand a metre of
    flight, ``k`` log-uniform in 0.05-0.2, with the figure's largest extent kept within
    0.06 m and 0.25-0.9 m (scaled by height / 1.75 m). A *still* flight (below the robot's
@@ -55,7 +57,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from recogniser.flight_shape import FlightShape, shape_of
+from recogniser.flight_shape import FlightShape, repeatable_behaviours, shape_of
 from recogniser.joints import VEHICLE
 from recogniser.normalise import HUMAN_SCALE_FLOOR, ROBOT_SCALE_FLOOR
 from recogniser.track import JointTrack
@@ -95,7 +97,12 @@ def flight_shapes(library: Sequence[JointTrack]) -> dict[int, FlightShape]:
 
 
 def flight_stroke(
-    flight: JointTrack, shape: FlightShape, body: Body, side: str, rng: np.random.Generator
+    flight: JointTrack,
+    shape: FlightShape,
+    body: Body,
+    side: str,
+    rng: np.random.Generator,
+    may_repeat: bool = True,
 ) -> Stroke:
     """One library flight traced by ``side``'s hand (module docstring), in the body frame."""
     if flight.label is None:
@@ -108,7 +115,7 @@ def flight_stroke(
     else:
         path = _tipped(path, rng)
     size, path = _sized(path, shape, body, rng)
-    repeats, path, seconds = _timed(times, path, shape, rng)
+    repeats, path, seconds = _timed(times, path, shape, rng, may_repeat)
     path = place_in_front(path, body, side, rng)
     path = path + tremor(len(path), rng.uniform(0.001, 0.004), rng)
     detail = {
@@ -152,6 +159,7 @@ def flight_session(
     """
     rng = np.random.default_rng([int(seed), _FLIGHT_KIND])
     shapes = shapes if shapes is not None else flight_shapes(library)
+    again = repeatable(library)
     by_behaviour: dict[str, list[JointTrack]] = {}
     for flight in library:
         by_behaviour.setdefault(str(flight.label), []).append(flight)
@@ -173,7 +181,8 @@ def flight_session(
         flights = by_behaviour[order[k % len(order)]]
         flight = flights[int(rng.integers(len(flights)))]
         shape = shapes[id(flight)] if id(flight) in shapes else flight_shapes([flight])[id(flight)]
-        stroke = flight_stroke(flight, shape, person.body, person.side, rng)
+        may_repeat = str(flight.label) in again
+        stroke = flight_stroke(flight, shape, person.body, person.side, rng, may_repeat)
         timeline.perform(stroke, holds=shape is not FlightShape.STILL)
     timeline.rest(rng.uniform(1.5, 3.0))
     return observe_session(timeline, tracker or drawn_tracker, int(seed), source="flights")
@@ -289,12 +298,16 @@ def _resampled(times: np.ndarray, path: np.ndarray, n: int, rng) -> np.ndarray:
 
 
 def _timed(
-    times: np.ndarray, path: np.ndarray, shape: FlightShape, rng: np.random.Generator
+    times: np.ndarray,
+    path: np.ndarray,
+    shape: FlightShape,
+    rng: np.random.Generator,
+    may_repeat: bool,
 ) -> tuple[int, np.ndarray, float]:
     """(repeats, the stroke on the DT grid, its seconds)."""
     extent = float(np.ptp(path, axis=0).max())
     closed = float(np.linalg.norm(path[-1] - path[0])) <= CLOSED * extent
-    if shape is FlightShape.STROKE and rng.random() < REPEATED:
+    if shape is FlightShape.STROKE and rng.random() < REPEATED and may_repeat:
         repeats = int(rng.choice([3, 5]))
         pieces = []
         for k in range(repeats):
@@ -338,3 +351,13 @@ def place_in_front(path: np.ndarray, body: Body, side: str, rng: np.random.Gener
     offset = placed - shoulder
     distance = np.linalg.norm(offset, axis=1, keepdims=True)
     return np.where(distance > limit, shoulder + offset * (limit / distance), placed)
+
+
+def repeatable(library: Sequence[JointTrack]) -> frozenset[str]:
+    """The behaviours a person may repeat to and fro (:func:`recogniser.flight_shape.
+    repeatable`, on the library's normalised flights)."""
+    from recogniser.config import RecogniserConfig
+    from recogniser.pipeline import prepare_flights
+
+    labels = [str(f.label) for f in library]
+    return repeatable_behaviours(prepare_flights(library, RecogniserConfig()), labels)

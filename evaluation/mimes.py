@@ -188,16 +188,36 @@ def independent_rows(n: int) -> list[Source]:
         return cases.independent("traced", 10, flights)
 
     return [
-        Source(f"{INDEPENDENT} mimes", Part.TEST.value, f"mime_session seeds 0-{n - 1}",
-               lambda: cases.independent("mimes", n)),
-        Source(f"{INDEPENDENT} everyday", Part.TEST.value, f"everyday_session seeds 0-{n - 1}",
-               lambda: cases.independent("everyday", n)),
-        Source(f"{INDEPENDENT} shapes", Part.TEST.value, f"shapes_session seeds 0-{n - 1}",
-               lambda: cases.independent("shapes", n)),
-        Source(f"{INDEPENDENT} traced orbits", Part.TEST.value,
-               "traced_session seeds 0-9, sim circles (seed 7)", lambda: traced("circle")),
-        Source(f"{INDEPENDENT} traced summons", Part.TEST.value,
-               "traced_session seeds 0-9, sim summons (seed 7)", lambda: traced("summon")),
+        Source(
+            f"{INDEPENDENT} mimes",
+            Part.TEST.value,
+            f"mime_session seeds 0-{n - 1}",
+            lambda: cases.independent("mimes", n),
+        ),
+        Source(
+            f"{INDEPENDENT} everyday",
+            Part.TEST.value,
+            f"everyday_session seeds 0-{n - 1}",
+            lambda: cases.independent("everyday", n),
+        ),
+        Source(
+            f"{INDEPENDENT} shapes",
+            Part.TEST.value,
+            f"shapes_session seeds 0-{n - 1}",
+            lambda: cases.independent("shapes", n),
+        ),
+        Source(
+            f"{INDEPENDENT} traced orbits",
+            Part.TEST.value,
+            "traced_session seeds 0-9, sim circles (seed 7)",
+            lambda: traced("circle"),
+        ),
+        Source(
+            f"{INDEPENDENT} traced summons",
+            Part.TEST.value,
+            "traced_session seeds 0-9, sim summons (seed 7)",
+            lambda: traced("summon"),
+        ),
     ]
 
 

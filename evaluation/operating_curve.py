@@ -11,7 +11,7 @@ never consulted.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
 from recogniser.config import RecogniserConfig
@@ -77,7 +77,7 @@ def score(
 
 
 def sweep(
-    groups: dict[str, Sequence[Recording]],
+    groups: Mapping[str, Sequence[Recording]],
     model: BehaviourModel,
     config: RecogniserConfig,
     rejection: MimeRejection,

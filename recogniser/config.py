@@ -61,10 +61,13 @@ class RecogniserConfig:
     adds none of its own)
         ``votes`` recent hops combined with Hanning weights; ``enter_threshold`` weighted
         vote to become current and ``exit_threshold`` to stop being it (hysteresis);
-        ``dwell`` seconds a new leader must lead first, ``behaviour_dwell`` per-behaviour
-        overrides; ``hold_after_stroke`` seconds more that a still behaviour (hover) must
-        lead right after another behaviour was decided, before the hand has left the
-        gesture space (people hold the end of a stroke; :mod:`recogniser.streaming`).
+        ``dwell`` seconds a new leader must lead first; ``still_dwell`` the same for the
+        behaviours whose flights are still (hover: a person holds still until the drone
+        reacts, so a 0.8 s hold must do: the shortest window, 0.6 s, and three votes);
+        ``behaviour_dwell`` per-behaviour overrides of both; ``hold_after_stroke`` seconds
+        more that a still behaviour (hover) must lead right after another behaviour was
+        decided, before the hand has left the gesture space (people hold the end of a
+        stroke; :mod:`recogniser.streaming`).
     """
 
     length: int = 32
@@ -90,12 +93,13 @@ class RecogniserConfig:
     max_gap: float = 0.5
     max_speed: float = 6.1
     rejection_threshold: float | None = None
-    votes: int = 7
+    votes: int = 5
     enter_threshold: float = 0.6
     exit_threshold: float = 0.4
     dwell: float = 0.3
-    behaviour_dwell: tuple[tuple[str, float], ...] = (("hover", 1.0),)
-    hold_after_stroke: float = 1.0
+    still_dwell: float = 0.0
+    behaviour_dwell: tuple[tuple[str, float], ...] = ()
+    hold_after_stroke: float = 1.5
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -144,6 +148,7 @@ def _check(c: RecogniserConfig) -> None:
     need(finite("max_gap") > 0, "max_gap", "must be a positive number")
     need(finite("dwell") >= 0, "dwell", "must be a number >= 0")
     need(finite("hold_after_stroke") >= 0, "hold_after_stroke", "must be a number >= 0")
+    need(finite("still_dwell") >= 0, "still_dwell", "must be a number >= 0")
     for name in ("active_elevation", "other_elevation"):
         need(-1 <= finite(name) <= 1, name, "must be in [-1, 1] (arm lengths from the shoulder)")
     need(c.origin in ("start", "mean"), "origin", "must be 'start' or 'mean'")

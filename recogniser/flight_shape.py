@@ -17,7 +17,14 @@ behaviour added to the library gets the readings its flights call for:
   normalised extent is under 1 (:mod:`recogniser.normalise`).
 * **other**: none of these (a 3D wander, a spiral climb...): read as it is only.
 
-A behaviour's shape is the most common shape of its flights (:class:`LibraryShapes`). The
+A behaviour's shape is the most common shape of its flights (:class:`LibraryShapes`).
+
+Whether a stroke may be **repeated** is learnt from the library's variety too
+(:func:`repeatable_behaviours`): a behaviour is repeatable if its flights flown backwards are
+still nearest to flights of the same behaviour. A summon flown backwards goes away
+horizontally, which the library's summons from every direction also do, so a beckoning
+hand's return stroke is no other behaviour; a take-off flown backwards is a land, so a hand
+pumped up and down is not read as take-offs (its newest stroke would be either). The
 synthetic library (``python -m recogniser.flight_shape`` prints it): circle planar in 100 of
 100 flights, take-off, land and summon strokes, hover still.
 """
@@ -81,6 +88,19 @@ def shape_of(path: np.ndarray, scale_floor: float = 1.0) -> FlightShape:
     return FlightShape.STROKE if net >= STROKE_NET * extent else FlightShape.OTHER
 
 
+def repeatable_behaviours(paths: np.ndarray, labels) -> frozenset[str]:
+    """The behaviours whose normalised flights ``(n, 3, l)`` (start at the origin), flown
+    backwards, have a flight of the same behaviour as their nearest (Euclidean) neighbour
+    more often than not (module docstring)."""
+    paths = np.asarray(paths, float)
+    labels = np.asarray([str(label) for label in labels])
+    flat = paths.reshape(len(paths), -1)
+    backwards = (paths[:, :, ::-1] - paths[:, :, -1:]).reshape(len(paths), -1)
+    squared = (backwards**2).sum(1)[:, None] - 2.0 * backwards @ flat.T + (flat**2).sum(1)[None, :]
+    nearest = labels[np.argmin(squared, axis=1)]
+    return frozenset(str(b) for b in np.unique(labels) if np.mean(nearest[labels == b] == b) > 0.5)
+
+
 class LibraryShapes(TransformerMixin, BaseEstimator):
     """Learn each behaviour's :class:`FlightShape` from its normalised flights; pass them on.
 
@@ -91,6 +111,8 @@ class LibraryShapes(TransformerMixin, BaseEstimator):
     Attributes
     ----------
     shapes_ : dict of str to FlightShape
+    repeatable_ : frozenset of str
+        The behaviours a person may repeat to and fro (:func:`repeatable_behaviours`).
     """
 
     def fit(self, X, y=None):
@@ -100,6 +122,7 @@ class LibraryShapes(TransformerMixin, BaseEstimator):
         for label in np.unique(labels):
             counts = Counter(shape_of(x.T) for x in X[labels == label])
             self.shapes_[str(label)] = counts.most_common(1)[0][0]
+        self.repeatable_ = repeatable_behaviours(X, labels)
         self.n_features_in_ = int(np.prod(X.shape[1:])) if X.ndim > 1 else 1
         return self
 

@@ -55,6 +55,9 @@ class BehaviourModel:
     shapes : tuple of FlightShape
         Per class, the shape of its flights (:mod:`recogniser.flight_shape`): which readings
         of a window may lead to it.
+    repeatable : frozenset of str
+        The behaviours a person may repeat to and fro (beckoning), learnt from the flights
+        (:func:`recogniser.flight_shape.repeatable_behaviours`).
     rejection : MimeRejection or None
         The learnt rejection of non-mimes fitted for this library (:mod:`recogniser.
         rejection`), which the stream applies by default; None: every classified window is
@@ -71,6 +74,7 @@ class BehaviourModel:
     log_prior: np.ndarray
     typical_distance: float
     shapes: tuple[FlightShape, ...] = ()
+    repeatable: frozenset[str] = frozenset()
     rejection: MimeRejection | None = None
 
     @classmethod
@@ -78,7 +82,8 @@ class BehaviourModel:
         features: StackedPCA = pipeline.named_steps["features"]
         knn: BiasCompensatedKNN = pipeline.named_steps["knn"]
         classes = tuple(str(c) for c in knn.classes_)
-        learnt = pipeline.named_steps["shapes"].shapes_ if "shapes" in pipeline.named_steps else {}
+        step = pipeline.named_steps.get("shapes")
+        learnt = step.shapes_ if step is not None else {}
         return cls(
             classes=classes,
             components=features.components_.copy(),
@@ -92,6 +97,7 @@ class BehaviourModel:
             log_prior=knn.log_prior_.copy(),
             typical_distance=float(np.median(knn.neighbour_distance_)),
             shapes=tuple(learnt.get(c, FlightShape.OTHER) for c in classes),
+            repeatable=step.repeatable_ if step is not None else frozenset(),
         )
 
     def with_rejection(self, rejection: MimeRejection | None) -> BehaviourModel:

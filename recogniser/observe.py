@@ -21,11 +21,12 @@ short stroke is seen whole by a short window, a long one mostly by a long window
    cut to its newest ``planar_turns`` turns (:func:`~recogniser.normalise.newest_turns`),
    kept only if a *planar* behaviour leads it (a figure may be drawn in any plane, and
    again and again); the newest stroke of a to-and-fro motion
-   (:func:`~recogniser.normalise.newest_stroke`), kept only if a *stroke* behaviour leads it
-   (a stroke may be repeated: beckoning, a hand pumped upwards). Which behaviours are planar
-   or strokes is learnt from their flights (:mod:`recogniser.flight_shape`), never listed
-   by name. Each reading is projected on the library's temporal modes and voted by the
-   bias-compensated k-NN (:class:`recogniser.model.BehaviourModel`).
+   (:func:`~recogniser.normalise.newest_stroke`), kept only if a *stroke* behaviour that may
+   be repeated leads it (beckoning; a take-off may not: its backward stroke is a land).
+   Which behaviours are planar, strokes or repeatable is learnt from their flights
+   (:mod:`recogniser.flight_shape`), never listed by name. Each reading is projected on
+   the library's temporal modes and voted by the bias-compensated k-NN
+   (:class:`recogniser.model.BehaviourModel`).
 5. **Learnt rejection** (:mod:`recogniser.rejection`): each candidate's probability of being
    a mime of its leader, from :mod:`recogniser.window_features`.
 
@@ -138,7 +139,9 @@ class WindowObserver:
         self.keep_readings = False
         self.offsets = Offsets()
         self._planar = model.shaped(FlightShape.PLANAR)
-        self._strokes = model.shaped(FlightShape.STROKE)
+        self._strokes = frozenset(
+            k for k in model.shaped(FlightShape.STROKE) if model.classes[k] in model.repeatable
+        )
         self._scales = tuple(sorted(config.windows))
 
     @property

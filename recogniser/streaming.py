@@ -99,7 +99,10 @@ class DecisionMaker:
             config.enter_threshold,
             config.exit_threshold,
             config.dwell,
-            dict(config.behaviour_dwell),
+            {
+                **{model.classes[k]: config.still_dwell for k in model.shaped(FlightShape.STILL)},
+                **dict(config.behaviour_dwell),
+            },
         )
         self._no_gesture = np.zeros(len(self.labels))
         self._no_gesture[-1] = 1.0

@@ -33,11 +33,11 @@ def test_bad_files_are_refused_naming_the_file(tmp_path):
     path = save_examples(tmp_path, "alice", _examples())
     content = json.loads(path.read_text())
     (tmp_path / "mallory.json").write_text(json.dumps(content))  # alice's takes as mallory's
-    with pytest.raises(ValueError, match="mallory.json.*alice"):
+    with pytest.raises(ValueError, match=r"mallory\.json.*alice"):
         load_examples(tmp_path / "mallory.json")
     content["examples"][0]["reading"] = [[0.0, 0.0]] * 32
     path.write_text(json.dumps(content))
-    with pytest.raises(ValueError, match="alice.json"):
+    with pytest.raises(ValueError, match=r"alice\.json"):
         load_examples(path)
     path.write_text("[")
     with pytest.raises(ValueError, match="not an enrolment file"):

@@ -56,11 +56,11 @@ def test_a_file_round_trips_with_padded_splits(tmp_path):
 def test_bad_files_are_refused_naming_the_file(tmp_path):
     broken = tmp_path / "broken.json"
     broken.write_text("{not json")
-    with pytest.raises(ValueError, match="broken.json.*refit"):
+    with pytest.raises(ValueError, match=r"broken\.json.*refit"):
         load_rejection(broken)
     empty = tmp_path / "empty.json"
     empty.write_text("{}")
-    with pytest.raises(ValueError, match="empty.json"):
+    with pytest.raises(ValueError, match=r"empty\.json"):
         load_rejection(empty)
     with pytest.raises(FileNotFoundError):
         load_rejection(tmp_path / "missing.json")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import replace
 
 import numpy as np
@@ -41,7 +42,7 @@ def test_a_session_labels_every_shape_and_holds_no_mime():
     labels = [span.label for span in session.non_mimes]
     assert sum(label in SHAPES for label in labels) == 6
     spans = sorted(session.non_mimes, key=lambda s: s.start)
-    for before, after in zip(spans, spans[1:], strict=False):
+    for before, after in itertools.pairwise(spans):
         assert after.start == pytest.approx(before.end, abs=1e-9)  # no gaps, no overlaps
     assert spans[0].start == 0.0
     assert spans[-1].end == pytest.approx(session.track.times[-1], abs=0.05)

@@ -9,9 +9,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from evaluation.body import Body
 from evaluation.flight_mimes import flight_session, flight_shapes, flight_stroke
 from evaluation.motion import DT
-from evaluation.body import Body
 from evaluation.tracking import IDEAL_TRACKER
 from recogniser.flight_shape import FlightShape, shape_of
 from recogniser.synthetic_flights import synthetic_behaviours
@@ -102,9 +102,13 @@ def test_planes_repeats_and_parts_vary(library):
     rng = np.random.default_rng(1)
     circles = [f for f in library if f.label == CIRCLE]
     strokes = [f for f in library if f.label == SUMMON]
-    planes = {flight_stroke(f, shapes[id(f)], body, "left", rng).detail["plane"] for f in circles * 3}
+    planes = {
+        flight_stroke(f, shapes[id(f)], body, "left", rng).detail["plane"] for f in circles * 3
+    }
     assert planes >= {"flat", "frontal", "sideways"}
-    repeats = {flight_stroke(f, shapes[id(f)], body, "left", rng).detail["repeats"] for f in strokes}
+    repeats = {
+        flight_stroke(f, shapes[id(f)], body, "left", rng).detail["repeats"] for f in strokes
+    }
     assert repeats >= {1, 3}
 
 
@@ -112,7 +116,9 @@ def test_sessions_are_seeded(library):
     a, b = flight_session(3, library), flight_session(3, library)
     np.testing.assert_array_equal(a.track.positions, b.track.positions)
     assert a.mimes == b.mimes
-    assert not np.array_equal(a.track.positions[:50], flight_session(4, library).track.positions[:50])
+    assert not np.array_equal(
+        a.track.positions[:50], flight_session(4, library).track.positions[:50]
+    )
 
 
 def test_an_unlabelled_flight_is_refused(library):

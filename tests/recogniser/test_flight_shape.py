@@ -41,7 +41,9 @@ def test_a_new_behaviour_named_anything_gets_the_shape_of_its_flights():
         path = path + rng.normal(0, 0.03, path.shape)
         times = np.arange(len(path)) * 0.1
         flights.append(JointTrack(times, path[:, None], ("vehicle",), label="wall", subject=str(k)))
-    shapes = LibraryShapes().fit(prepare_flights(flights, RecogniserConfig()), [f.label for f in flights])
+    shapes = LibraryShapes().fit(
+        prepare_flights(flights, RecogniserConfig()), [f.label for f in flights]
+    )
     assert shapes.shapes_["wall"] is FlightShape.PLANAR
     assert shapes.shapes_["take_off"] is FlightShape.STROKE
 

@@ -272,8 +272,10 @@ def _held(point, tremor=0.002):
 def _turn(centre, radius, turns=1.0):
     """``turns`` of a circle facing the camera about ``centre``, from its bottom."""
     centre = np.asarray(centre, float)
-    return lambda s: centre + radius * np.column_stack(
-        [np.sin(2 * np.pi * turns * s), -np.cos(2 * np.pi * turns * s), 0 * s]
+    return lambda s: (
+        centre
+        + radius
+        * np.column_stack([np.sin(2 * np.pi * turns * s), -np.cos(2 * np.pi * turns * s), 0 * s])
     )
 
 
