@@ -33,6 +33,15 @@ circles) while the real everyday motion gets at most ``--motion`` false motion c
 and a summary of the fit, in ``recogniser/data/rejection.json`` (:func:`recogniser.rejection.
 load`).
 
+**Interim: our own positives too.** Fitted on flight-mimes alone (``--flights-only``), the
+rejection refused every real tuning circle at the chosen threshold (0/6 on the cross-validated
+curve) and every mime of our scripted person (the demo's): the flight-mimes are smaller,
+slower and nearer the body than real circles drawn with the whole arm, and the trees learn
+"real" from the real everyday negatives (``docs/method-choices.md``, issue 16). Until the
+flight-mimes cover that, the fit also takes the people generator's mime sessions 100-299 and
+our scripted person 100-159 as positives (the issue-10 fit's); the curve's mimes are the
+flight-mimes and the people generator's sessions 0-39, with either fit.
+
 ``--cache FILE`` keeps the recorded windows (a pickle) so a refit does not record again: it
 must be made again whenever the stream's front end or the library changes.
 """
@@ -73,7 +82,13 @@ FIT_FLIGHTS, FIT_EVERYDAY, FIT_SHAPES = "fit flights", "fit everyday", "fit shap
 FLIGHTS, EVERYDAY, SHAPES = "flights", "everyday", "shapes"
 REAL_MIMES = "real mimes"
 REAL_EVERYDAY = "real everyday"
-FIT_GROUPS = (FIT_FLIGHTS, FIT_EVERYDAY, FIT_SHAPES, REAL_MIMES, REAL_EVERYDAY)
+FIT_PEOPLE, FIT_SCRIPTED, PEOPLE = "fit people", "fit scripted", "people"
+FIT_PEOPLE_SEEDS = range(100, 300)
+FIT_SCRIPTED_SEEDS = range(100, 160)
+OURS = (FIT_PEOPLE, FIT_SCRIPTED)
+"""Positives drawn by our own people generator and scripted person: fitted on unless
+``--flights-only`` (module docstring, *Interim*)."""
+FIT_GROUPS = (FIT_FLIGHTS, *OURS, FIT_EVERYDAY, FIT_SHAPES, REAL_MIMES, REAL_EVERYDAY)
 FOLDS = 3
 PROBES = 8
 
@@ -94,8 +109,14 @@ def tuning_cases(data: Path, traced: Sequence[JointTrack]) -> Iterator[tuple[str
         yield FIT_EVERYDAY, cases.session_case(f"everyday:{seed}", people.everyday_session(seed))
     for case in cases.drawn_shapes(FIT_SHAPES_SEEDS):
         yield FIT_SHAPES, case
+    for seed in tuning_seeds(FIT_PEOPLE_SEEDS):
+        yield FIT_PEOPLE, cases.session_case(f"people:{seed}", people.mime_session(seed))
+    for case in cases.scripted(FIT_SCRIPTED_SEEDS):
+        yield FIT_SCRIPTED, case
     for case in cases.flight_mimes(CURVE_SEEDS, traced):
         yield FLIGHTS, case
+    for seed in tuning_seeds(CURVE_SEEDS):
+        yield PEOPLE, cases.session_case(f"people:{seed}", people.mime_session(seed))
     for seed in tuning_seeds(CURVE_SEEDS):
         yield EVERYDAY, cases.session_case(f"everyday:{seed}", people.everyday_session(seed))
     for case in cases.drawn_shapes(CURVE_SEEDS):
@@ -196,7 +217,7 @@ def curve_groups(
         return list(recordings[fold::FOLDS])
 
     return {
-        "mimes": share(groups.get(FLIGHTS, ()), False),
+        "mimes": share([*groups.get(FLIGHTS, ()), *groups.get(PEOPLE, ())], False),
         "everyday": share([*groups.get(EVERYDAY, ()), *groups.get(SHAPES, ())], False),
         "real mimes": share(groups.get(REAL_MIMES, ()), True),
         "real everyday": share(groups.get(REAL_EVERYDAY, ()), True),
@@ -278,6 +299,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=0.01,
         help="wrong behaviours allowed, a fraction of the mimes",
     )
+    parser.add_argument(
+        "--flights-only",
+        action="store_true",
+        help="fit no positives drawn by our people generator or scripted person",
+    )
     parser.add_argument("--cache", type=Path)
     parser.add_argument("--write", action="store_true")
     args = parser.parse_args(argv)
@@ -296,6 +322,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         groups.update(new)
         if args.cache is not None:
             args.cache.write_bytes(pickle.dumps(groups))
+    if args.flights_only:
+        groups = {k: v for k, v in groups.items() if k not in OURS}
     points = cross_validated_curve(
         groups, model, config, args.real_weight, args.trees, operating_curve.THRESHOLDS
     )

@@ -23,9 +23,11 @@ Model (one flight -> one stroke; every rule reads the flight's shape,
    repeatable_behaviours`; beckoning, not a take-off, whose backward stroke is a land) is
    drawn to and fro, 3 or 5 strokes ending on a forward one; a closed *planar* figure (it
    ends within 0.35 of its extent of its start) is drawn 1.3-2.2 times round.
-5. **Size**: the person's miniature of the drone's world, ``k`` metres of hand a metre of
-   flight, ``k`` log-uniform in 0.05-0.2, with the figure's largest extent kept within
-   0.06 m and 0.25-0.9 m (scaled by height / 1.75 m). A *still* flight (below the robot's
+5. **Size**: the flight drawn at arm size, whatever its size in the world: its largest
+   extent uniform in 0.08-0.95 m (scaled by height / 1.75 m), from a 10 cm circle drawn
+   with the wrist to a circle of the whole arm (the real MSR Action3D tuning circles span
+   1.0-1.5 arm lengths, 0.6-0.9 m; log-uniform sizes, median 0.27 m, left them slower and
+   smaller than 90 % of the positives and the rejection refused all six). A *still* flight (below the robot's
    1 m scale floor: the drone's drift in the wind, not a motion it means) is held, not
    traced: its path at the ratio of the two scale floors (0.15 m of hand for the robot's
    1 m, so it stays as still to the classifier as the flight is), times 0.1-1 (people hold
@@ -75,10 +77,8 @@ BEARING_SPREAD = np.radians(45.0)
 PLANES = {"flat": 0.35, "frontal": 0.35, "sideways": 0.10, "any": 0.20}
 TILT = np.radians(15.0)
 REPEATED = 0.4
-SCALE = (0.05, 0.2)
-"""Metres of hand a metre of flight (log-uniform)."""
-SMALLEST = 0.06
-LARGEST = (0.25, 0.9)
+ARM_SIZE = (0.08, 0.95)
+"""The drawn figure's largest extent, metres for a person 1.75 m tall (uniform)."""
 STILL_SCALE = HUMAN_SCALE_FLOOR / ROBOT_SCALE_FLOOR
 STEADINESS = (0.1, 1.0)
 STROKE_SECONDS = (0.5, 3.0)
@@ -280,10 +280,8 @@ def _sized(
     if shape is FlightShape.STILL:
         k = STILL_SCALE * rng.uniform(*STEADINESS)
         return k * extent, k * (path - path[0])
-    k = float(np.exp(rng.uniform(*np.log(SCALE))))
-    largest = rng.uniform(*LARGEST) * min(body.scale, 1.0)
-    k = min(max(k, SMALLEST / max(extent, ROBOT_SCALE_FLOOR)), largest / extent)
-    return k * extent, k * (path - path[0])
+    size = rng.uniform(*ARM_SIZE) * body.scale
+    return size, size / extent * (path - path[0])
 
 
 def _warp(u: np.ndarray, rng: np.random.Generator) -> np.ndarray:

@@ -7,8 +7,9 @@ none) and handed to :meth:`service.hub.StreamHub.ingest`; every decision goes to
 :meth:`service.safety.SafetyGate.on_decision` (gesture control on, the person in control),
 and the gate's failsafe is ticked every 0.2 s as the running service ticks it
 (:data:`service.runtime.TICK_S`), with the silence since the last frame. Time is the frames'
-clock throughout: the recording plays as fast as the machine goes, and the service's
-monotonic clock would tick with it in real time.
+clock throughout, the hub's receive clock included (a live tracker's frames arrive as fast
+as their clock runs, so the hub's rules on frames ahead of the clock and silent users see
+the recording as they would see it live); the recording plays as fast as the machine goes.
 
 **The stand-in drone.** A real vehicle cannot fly hours of recordings, and a recording's
 mimes come in an order no flight would allow (a summon before any take-off). The stand-in is
@@ -72,6 +73,7 @@ class ServiceRun:
     decisions: list[Decision] = field(default_factory=list)
     failsafes: list[tuple[float, str]] = field(default_factory=list)
     refusals: dict[str, int] = field(default_factory=dict)
+    frames_rejected: int = 0
 
 
 def canonical_frames(track: JointTrack) -> np.ndarray:
@@ -101,7 +103,8 @@ def run_service(
 ) -> ServiceRun:
     """Play ``track`` through a hub and a gate (module docstring); ``encoded`` are its
     :func:`payloads`, if already made (a replay sends the same bytes many times)."""
-    hub = StreamHub(model, config, streams=streams)
+    arrival = [float(track.times[0])]  # the receive clock: each frame arrives at its time
+    hub = StreamHub(model, config, streams=streams, clock=lambda: arrival[0])
     gate = SafetyGate(settings or SafetySettings(gesture_control=True, max_gap_s=config.max_gap))
     gate.enable(True)
     gate.take_control(USER)
@@ -114,6 +117,7 @@ def run_service(
         while next_tick <= time:  # the service's tick while no frame came
             _tick(gate, run, next_tick, next_tick - last_frame)
             next_tick += TICK_S
+        arrival[0] = time
         decision = hub.ingest(USER, payload)
         last_frame = time
         if decision is None:
@@ -123,6 +127,7 @@ def run_service(
         if intent is not None:
             run.emissions.append(Emission(time, intent.action.value))
     run.refusals = {str(k): v for k, v in gate.counters.items()}
+    run.frames_rejected = hub.metrics.frames_rejected
     return run
 
 

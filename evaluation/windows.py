@@ -149,7 +149,8 @@ def record(case: Case, model: BehaviourModel, config: RecogniserConfig) -> Recor
         return observer
 
     run_service(case.track, model, config, streams=_stream_with(factory, model, config))
-    hops = observers[0].hops if observers else []
+    # The hub makes a new stream after a gap it forgets the person over: every stream's hops.
+    hops = [hop for observer in observers for hop in observer.hops]
     recording = Recording(case, hops)
     recording.labels = [label_candidates(case, hop, model.classes) for hop in hops]
     return recording

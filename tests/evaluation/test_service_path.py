@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
+import numpy as np
 import pytest
 
 from evaluation.service_path import run_service
@@ -22,3 +25,13 @@ def test_every_behaviour_of_a_scripted_session_is_commanded_through_the_stand_in
     run = run_service(track, *trained)
     assert "no position" not in run.refusals
     assert [e.behaviour for e in run.emissions] == [s.behaviour for s in segments]
+
+
+def test_a_pause_in_the_recording_is_no_clock_jump(trained):
+    # Before: the hub judged the frames' clock against the wall clock, and a recording plays
+    # faster than real time, so the first frames after a 3 s pause were rejected as "ahead"
+    # and the stream started again (live, a tracker's pause moves both clocks alike).
+    track, _ = scripted_session(random_state=0)
+    later = np.arange(track.n_frames) > track.n_frames // 2
+    paused = replace(track, times=track.times + 3.0 * later)
+    assert run_service(paused, *trained).frames_rejected == 0

@@ -29,7 +29,15 @@ def recorded(trained):
     case = next(cases.scripted(range(3, 4)))
     session = people.mime_session(10_001, n_mimes=3)  # a test seed: nothing is tuned here
     generated = Case("people:10001", session.track, session.mimes, session.non_mimes)
-    return [record(c, model, config) for c in (case, generated)]
+    return [record(c, model, config) for c in (case, generated, _with_a_long_gap(generated))]
+
+
+def _with_a_long_gap(case: Case, gap: float = 30.0) -> Case:
+    """The case's track with ``gap`` seconds of silence halfway: the hub forgets the person
+    and starts a new stream when they come back, as in real recordings with such gaps."""
+    times = case.track.times
+    later = np.arange(len(times)) > len(times) // 2
+    return Case(f"{case.name} with a gap", replace(case.track, times=times + gap * later))
 
 
 @pytest.mark.parametrize("threshold", [None, 0.2, 0.99])

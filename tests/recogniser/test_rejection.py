@@ -64,7 +64,7 @@ def test_bad_parameters_are_refused():
     tree = dict(feature=np.zeros((1, 7)), threshold=np.zeros((1, 7)), leaf=np.zeros((1, 8)))
     with pytest.raises(ValueError, match="feature"):
         Trees(**{**tree, "feature": np.full((1, 7), len(FEATURES))})
-    with pytest.raises(ValueError, match=r"2\\^D - 1"):
+    with pytest.raises(ValueError, match=r"2\^D - 1"):
         Trees(**{**tree, "feature": np.zeros((1, 6)), "threshold": np.zeros((1, 6))})
     with pytest.raises(ValueError, match="leaf"):
         Trees(**{**tree, "leaf": np.full((1, 8), np.nan)})

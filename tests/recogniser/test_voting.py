@@ -136,9 +136,15 @@ def test_the_default_stream_votes_with_hysteresis_and_dwell(model):
         vote.update(t, observation(NO_GESTURE))
         t += config.hop
     assert vote.update(t, observation("take_off")).current == NO_GESTURE
-    # with hover's longer dwell, 0.5 s of hover is not yet hover
+    # a still behaviour asks no dwell beyond the vote (a person holds still 0.8 s and waits
+    # for the drone, issue 16): a held hand is a hover well within 0.8 s, but not at once
     vote.reset()
-    start = t
-    while t - start < 0.5:
-        assert vote.update(t, observation("hover")).current == NO_GESTURE
+    for _ in range(config.votes):
+        vote.update(t, observation(NO_GESTURE))
         t += config.hop
+    assert config.still_dwell <= 0.3
+    start, current = t, NO_GESTURE
+    while current == NO_GESTURE and t - start < 0.8:
+        current = vote.update(t, observation("hover")).current
+        t += config.hop
+    assert current == "hover" and t - start > config.hop
