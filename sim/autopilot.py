@@ -47,6 +47,7 @@ from .px4_types import (
     Severity,
 )
 from .setpoints import Orbit, brake_point, descent_speed, orbit_setpoint, rtl_setpoint
+from .trajectory import GotoTrajectory
 
 ACCEPTED = CommandResult(Result.ACCEPTED)
 
@@ -89,6 +90,8 @@ class Autopilot:
         self._creep = False  # in Hold, the rest of a take-off is climbed slowly
         self._flew_since_arming = False
         self._land_detector = LandDetector(self.config.land_detect_s)
+        self._trajectory = GotoTrajectory()
+        self._stepped_at: float | None = None  # when the trajectory last stepped (sim time)
         self._failsafes = FailsafeMonitor(self.say)
 
     # -- status ------------------------------------------------------------------------------
@@ -138,6 +141,10 @@ class Autopilot:
 
     def _set_mode(self, mode: FlightMode) -> None:
         if mode is not self.mode:
+            if mode is FlightMode.HOLD:  # PX4 starts Hold's trajectory from the vehicle
+                p, v = self.estimate.position, self.estimate.velocity
+                self._trajectory.reset((p[0], p[1]), (v[0], v[1]))
+                self._stepped_at = None
             self.mode = mode
 
     # -- commands ----------------------------------------------------------------------------
@@ -237,7 +244,7 @@ class Autopilot:
 
     def _enter_hold(self) -> None:
         self._creep = False
-        self._target = brake_point(self.estimate)
+        self._target = brake_point(self.estimate, self.config)
         self._target_speed = self.config.cruise_speed
         self._target_yaw = None
         self._set_mode(FlightMode.HOLD)
@@ -284,6 +291,12 @@ class Autopilot:
         self._creep = False
         self._set_mode(FlightMode.HOLD)
         return ACCEPTED
+
+    def pause(self) -> CommandResult:
+        """DO_REPOSITION with no position, altitude or yaw (all NaN): PX4 pauses, braking to
+        where it can stop (its Hold entry point, :func:`sim.setpoints.brake_point`)."""
+        north, east, down = brake_point(self.estimate, self.config)
+        return self.reposition(north, east, down)
 
     def set_speed(self, speed: float) -> CommandResult:
         """MAV_CMD_DO_CHANGE_SPEED: the speed of the current and later gotos."""
@@ -374,6 +387,8 @@ class Autopilot:
         self._flew_since_arming = True
         self._land_detector.airborne()
         self._enter_hold()
+        p = self.estimate.position
+        self._trajectory.reset((p[0], p[1]), (0.0, 0.0))
 
     def set_home(self, north: float, east: float, down: float) -> CommandResult:
         self.home = (north, east, down)
@@ -500,16 +515,24 @@ class Autopilot:
             n, e, d = self._target
             climb = c.hold_creep_speed if self._creep else Setpoint.max_speed_up
             self._creep = self._creep and abs(p[2] - d) > 0.05
-            # A goto brakes early and crawls the last metre, as PX4's does (PX4 SITL: 8 m in
-            # 8.4-9.8 s, yet 3.9 m/s reached on 16 m).
-            remaining = math.hypot(n - p[0], e - p[1]) - c.goto_crawl_distance
-            approach = math.sqrt(2.0 * c.goto_deceleration * max(0.0, remaining))
+            trajectory, v = self._trajectory, self.estimate.velocity
+            # The trajectory moves on only while Hold runs (at most one control step at a time).
+            dt = (
+                0.0 if self._stepped_at is None else min(0.1, max(0.0, self.now - self._stepped_at))
+            )
+            self._stepped_at = self.now
+            if self.landed:  # on the ground the trajectory stays with the vehicle
+                trajectory.reset((p[0], p[1]), (v[0], v[1]))
+            else:  # a goto or a brake: PX4's jerk-limited trajectory (sim.trajectory)
+                trajectory.step((n, e), self._target_speed, c.acceleration_xy, c.jerk_auto, dt)
+            (tn, te), (tvn, tve) = trajectory.position, trajectory.velocity
             return Setpoint(
-                n,
-                e,
+                tn,
+                te,
                 d,
+                velocity=(tvn, tve, 0.0),
                 yaw=self._target_yaw,
-                max_speed_xy=max(c.goto_crawl_speed, min(self._target_speed, approach)),
+                max_speed_xy=c.max_speed,
                 max_speed_up=climb,
             )
         if mode is FlightMode.TAKEOFF:
@@ -538,6 +561,8 @@ class Autopilot:
             s = self._offboard
             if s is None:  # cannot happen: start_offboard requires a setpoint
                 return Setpoint(p[0], p[1], p[2])
+            if s.acceleration is not None:
+                return Setpoint(acceleration=s.acceleration, yaw=s.yaw, yaw_rate=s.yaw_rate)
             return Setpoint(
                 s.north,
                 s.east,

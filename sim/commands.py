@@ -36,6 +36,8 @@ PARAMETERS: dict[str, tuple[str, tuple[float, float]]] = {
     "MPC_TKO_SPEED": ("takeoff_speed", (0.1, 10.0)),
     "MPC_LAND_SPEED": ("land_speed", (0.1, 10.0)),
     "MPC_XY_CRUISE": ("cruise_speed", (0.1, 30.0)),
+    "MPC_ACC_HOR": ("acceleration_xy", (0.5, 15.0)),
+    "MPC_JERK_AUTO": ("jerk_auto", (1.0, 80.0)),
     "RTL_RETURN_ALT": ("rtl_altitude", (0.0, 1000.0)),
     "COM_DISARM_LAND": ("disarm_after_land_s", (-1.0, 60.0)),
     "COM_DISARM_PRFLT": ("disarm_preflight_s", (-1.0, 600.0)),
@@ -52,6 +54,7 @@ class Limits:
     range_m = 50_000.0  # farthest target from the origin (flat earth beyond that is wrong)
     altitude_m = (-500.0, 10_000.0)  # AMSL
     speed_m_s = 100.0
+    acceleration_m_s2 = 50.0
     yaw_deg = 360.0
     yaw_rate_rad_s = 100.0
 
@@ -173,8 +176,14 @@ class CommandHandler:
             msg.vz if not mask & 0b100000 else 0.0,
         )
         north, east, down = msg.x, msg.y, msg.z
+        # Acceleration alone (position and velocity ignored): flown without the velocity loop.
+        acceleration = None
+        if mask & 0b111111 == 0b111111 and not mask & 0b111000000:
+            acceleration = (msg.afx, msg.afy, msg.afz)
         if frame in (mavlink.MAV_FRAME_BODY_NED, mavlink.MAV_FRAME_BODY_OFFSET_NED):
             velocity = body_to_ned(est.attitude, velocity)
+            if acceleration is not None:
+                acceleration = body_to_ned(est.attitude, acceleration)
         if frame == mavlink.MAV_FRAME_BODY_OFFSET_NED:
             dn, de, dd = body_to_ned(est.attitude, (north, east, down))
             north, east, down = est.position[0] + dn, est.position[1] + de, est.position[2] + dd
@@ -193,6 +202,7 @@ class CommandHandler:
             velocity,
             msg.yaw if not mask & 1024 else None,
             msg.yaw_rate if not mask & 2048 else 0.0,
+            acceleration,
         )
 
     def _on_position_target_global(self, msg) -> None:
@@ -222,8 +232,13 @@ class CommandHandler:
             msg.yaw_rate if not mask & 2048 else 0.0,
         )
 
-    def _offboard(self, north, east, down, velocity, yaw, yaw_rate) -> None:
+    def _offboard(self, north, east, down, velocity, yaw, yaw_rate, acceleration=None) -> None:
         values = [x for x in (north, east, down, yaw, yaw_rate, *velocity) if x is not None]
+        if acceleration is not None:
+            if not all(math.isfinite(x) for x in acceleration):
+                raise ValueError("setpoint has non-finite values")
+            if math.hypot(*acceleration) > Limits.acceleration_m_s2:
+                raise ValueError("setpoint acceleration out of range")
         if not all(math.isfinite(x) for x in values):
             raise ValueError("setpoint has non-finite values")
         if north is not None and math.hypot(north, east or 0.0) > Limits.range_m:
@@ -236,7 +251,7 @@ class CommandHandler:
             raise ValueError("setpoint yaw out of range")
         ap = self.vehicle.autopilot
         ap.offboard_setpoint(
-            OffboardSetpoint(north, east, down, velocity, yaw, yaw_rate, received=ap.link_now)
+            OffboardSetpoint(north, east, down, velocity, yaw, yaw_rate, ap.link_now, acceleration)
         )
 
     # -- commands ------------------------------------------------------------------------------
@@ -334,6 +349,8 @@ class CommandHandler:
         if command == C.MAV_CMD_DO_REPOSITION:
             _check_speed(p[0])
             _check_yaw(p[3])
+            if all(math.isnan(value) for value in (x, y, z, p[3])):
+                return ap.pause().result  # PX4: "all three set to NaN - pause vehicle"
             north, east, down = self._to_local(x, y, z, frame)
             speed = p[0] if p[0] > 0 else None
             yaw = math.radians(p[3]) if math.isfinite(p[3]) else None
@@ -358,8 +375,6 @@ class CommandHandler:
             if p[0] >= 0.5:
                 return ap.terminate().result
             return Result.ACCEPTED
-        if command == C.MAV_CMD_DO_PAUSE_CONTINUE:
-            return ap.hold().result if p[0] < 0.5 else Result.ACCEPTED
         if command == C.MAV_CMD_SET_MESSAGE_INTERVAL:
             ok = self.telemetry.set_interval(int(p[0]), p[1])
             return Result.ACCEPTED if ok else Result.UNSUPPORTED

@@ -51,8 +51,9 @@ class ControllerGains:
     acceleration_xy_max: float = 3.0  # MPC_ACC_HOR
     acceleration_up_max: float = 4.0  # MPC_ACC_UP_MAX
     acceleration_down_max: float = 3.0  # MPC_ACC_DOWN_MAX
-    integrator_limit: float = 3.0
-    """m/s^2 an integrator may contribute."""
+    integrator_limit: float = 9.81
+    """m/s^2 an integrator may contribute (PX4 bounds the vertical one by g; the horizontal
+    ones hold the drag at speed: 5 m/s^2 at 5 m/s on the SIH-like airframe)."""
     min_thrust_ratio: float = 0.12
     """Collective thrust floor in flight, as a fraction of max thrust (MPC_THR_MIN)."""
     idle_thrust_ratio: float = 0.05
@@ -78,6 +79,9 @@ class Setpoint:
     max_speed_xy: float = 12.0  # MPC_XY_VEL_MAX
     max_speed_up: float = 3.0  # MPC_Z_VEL_MAX_UP
     max_speed_down: float = 1.5  # MPC_Z_VEL_MAX_DN
+    acceleration: Vec3 | None = None
+    """Fly this acceleration (NED, m/s^2) with no position or velocity loop; the velocity
+    integral is cleared, as PX4 clears it when no horizontal velocity is controlled."""
 
 
 @dataclass
@@ -135,6 +139,15 @@ class CascadedController:
         vn, ve, vd = estimate.velocity
         ffn, ffe, ffd = setpoint.velocity
 
+        if setpoint.acceleration is not None:  # offboard acceleration: no outer loops
+            self._integral = [0.0, 0.0, 0.0]
+            self.velocity_setpoint = (vn, ve, vd)
+            acc = list(setpoint.acceleration)
+            self.acceleration_setpoint = (acc[0], acc[1], acc[2])
+            self._thrust(acc, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+            self._heading(estimate, setpoint, dt)
+            return
+
         # Position -> velocity setpoint.
         if setpoint.north is not None and setpoint.east is not None:
             en, ee = setpoint.north - pn, setpoint.east - pe
@@ -171,8 +184,12 @@ class CascadedController:
             )
             acc[i] = ff_acc[i] + kp[i] * err[i] + self._integral[i]
         self.acceleration_setpoint = (acc[0], acc[1], acc[2])
+        self._thrust(acc, err, (ki[0] * dt, ki[1] * dt, ki[2] * dt))
+        self._heading(estimate, setpoint, dt)
 
-        # Acceleration -> thrust vector F = m (a - g), vertical first, then tilt limit.
+    def _thrust(self, acc: list[float], err: Vec3, ki_dt: Vec3) -> None:
+        """Acceleration -> thrust vector F = m (a - g), vertical first, then tilt limit."""
+        g = self.gains
         m = self.params.mass
         fd = m * (acc[2] - GRAVITY)
         fd = _clip(fd, -0.95 * self.params.max_thrust, -g.min_thrust_ratio * self.params.max_thrust)
@@ -182,11 +199,12 @@ class CascadedController:
         if horizontal > horizontal_max:
             fn, fe = fn * horizontal_max / horizontal, fe * horizontal_max / horizontal
             # Anti-windup: stop integrating horizontally while the tilt saturates.
-            self._integral[0] -= ki[0] * err[0] * dt
-            self._integral[1] -= ki[1] * err[1] * dt
+            self._integral[0] -= ki_dt[0] * err[0]
+            self._integral[1] -= ki_dt[1] * err[1]
         self._thrust_vector = (fn, fe, fd)
 
-        # Heading.
+    def _heading(self, estimate: Estimate, setpoint: Setpoint, dt: float) -> None:
+        """Heading: the setpoint's yaw, else the heading held (turned at ``yaw_rate``)."""
         yaw_now = quat_to_euler(estimate.attitude)[2]
         if setpoint.yaw is None:
             if self._yaw_hold is None:

@@ -145,9 +145,16 @@ class QuadrotorParams:
     motor_time_constant: float = 0.03
     """First-order lag of collective thrust, s."""
     drag_quadratic: float = 0.045
-    """Quadratic translational drag, N / (m/s)^2 (terminal ≈ 16 m/s at 35° tilt)."""
+    """Quadratic translational drag against the air, N / (m/s)^2."""
     drag_linear: float = 0.08
-    """Linear translational drag (rotor induced drag), N / (m/s)."""
+    """Linear translational drag against the air (rotor induced drag), N / (m/s)."""
+    ground_damping: float = 1.5
+    """Horizontal damping of the velocity over the ground, N / (m/s): 1 m/s^2 per m/s, the
+    first-order drag of PX4's SIH quadrotor (SIH_KDV 1.0 on 1 kg, on the velocity over the
+    ground: SIH has no wind). It sets how a braking vehicle runs ahead of its trajectory
+    (the velocity loop's integral holds it at speed and lets go slowly), so the simulator
+    stops as PX4 SITL does (``docs/sim.md``); kept apart from the air drag so that wind
+    pushes the vehicle no harder than before. Terminal speed ≈ 6 m/s at 35°."""
     rotational_damping: float = 0.005
     """Aerodynamic damping of body rates, N m / (rad/s)."""
     battery_capacity_mah: float = 5000.0
@@ -292,8 +299,8 @@ class Quadrotor:
         speed = math.sqrt(rn * rn + re * re + rd * rd)
         k = p.drag_quadratic * speed + p.drag_linear
         fn, fe, fd = quat_rotate(q, (0.0, 0.0, -thrust))
-        fn -= k * rn
-        fe -= k * re
+        fn -= k * rn + p.ground_damping * vn
+        fe -= k * re + p.ground_damping * ve
         fd -= k * rd
         m = p.mass
         acc = (fn / m, fe / m, fd / m)

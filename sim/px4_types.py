@@ -96,12 +96,8 @@ class AutopilotConfig:
     """Seconds of still ground contact before the land detector says landed."""
     descent_speed: float = 1.5  # MPC_Z_VEL_MAX_DN
     cruise_speed: float = 5.0  # MPC_XY_CRUISE
-    goto_deceleration: float = 1.0
-    """m/s^2 a goto plans to brake at before its last metres."""
-    goto_crawl_distance: float = 1.5
-    goto_crawl_speed: float = 0.25
-    """A goto crawls its last ``goto_crawl_distance`` metres at this speed (m/s): PX4 SITL
-    took 8.4-9.8 s for 8 m yet reached 3.9 m/s on 16 m."""
+    acceleration_xy: float = 3.0  # MPC_ACC_HOR: the goto and brake trajectory's limit
+    jerk_auto: float = 4.0  # MPC_JERK_AUTO: ... and its jerk (sim.trajectory)
     max_speed: float = 12.0  # MPC_XY_VEL_MAX
     rtl_altitude: float = 15.0  # RTL_RETURN_ALT (PX4: 60 m; lower suits a small field)
     disarm_after_land_s: float = 2.0  # COM_DISARM_LAND
@@ -116,8 +112,10 @@ class AutopilotConfig:
     battery_low: float = 0.15  # BAT_LOW_THR: warn
     battery_critical: float = 0.07  # BAT_CRIT_THR: land
     orbit_default_speed: float = 1.0
-    orbit_speed_as_flown: float = 0.75
-    """Fraction of the asked orbit speed flown (PX4 SITL: 0.6-0.9 m/s for 1 m/s)."""
+    orbit_speed_as_flown: float = 1.0
+    """Fraction of the asked orbit speed commanded. PX4 SITL flew 0.6-0.9 m/s when 1 m/s was
+    asked on 2 m: with the SIH-like ground damping (sim.physics) the velocity loop alone
+    lags that much (0.69 m/s), so nothing is taken off on top any more."""
 
     def __post_init__(self) -> None:
         for name in ("offboard_loss_action", "gcs_loss_action", "geofence_action"):
@@ -142,6 +140,9 @@ class OffboardSetpoint:
     yaw_rate: float
     received: float
     """Link time of arrival."""
+    acceleration: tuple[float, float, float] | None = None
+    """An acceleration setpoint (NED, m/s^2) with neither position nor velocity: flown as
+    PX4 flies it, without the velocity loop (whose integral PX4 then clears)."""
 
 
 ACCEPTED = CommandResult(Result.ACCEPTED)

@@ -21,8 +21,6 @@ from .control import Estimate, Setpoint
 from .physics import quat_to_euler
 from .px4_types import AutopilotConfig
 
-BRAKE_ACCELERATION = 3.0  # MPC_ACC_HOR, m/s^2
-
 
 @dataclass(frozen=True)
 class Orbit:
@@ -43,10 +41,11 @@ class Orbit:
     initial_yaw: float
 
 
-def brake_point(estimate: Estimate) -> tuple[float, float, float]:
-    """Where the vehicle comes to rest if it brakes now at :data:`BRAKE_ACCELERATION`."""
+def brake_point(estimate: Estimate, config: AutopilotConfig) -> tuple[float, float, float]:
+    """Where PX4's Hold aims when entered from another mode: ``v^2 / 2a + 0.6 v`` ahead
+    (navigator's ``preproject_stop_point``: its braking distance with a 0.6 s delay)."""
     p, v = estimate.position, estimate.velocity
-    reach = math.hypot(v[0], v[1]) / (2 * BRAKE_ACCELERATION)
+    reach = math.hypot(v[0], v[1]) / (2 * config.acceleration_xy) + 0.6  # seconds of v
     return (p[0] + v[0] * reach, p[1] + v[1] * reach, p[2])
 
 

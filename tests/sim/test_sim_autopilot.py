@@ -105,7 +105,10 @@ def test_goto_orbit_and_return_to_launch():
     ap = v.autopilot
     assert ap.reposition(12.0, -6.0, -7.0).result == Result.ACCEPTED
     v.advance(10.0)
-    assert v.state.position == pytest.approx((12.0, -6.0, -7.0), abs=0.15)
+    # Arrived, just past it (PX4 SITL too runs 0.3-1 m past a goto and creeps back).
+    assert v.state.position == pytest.approx((12.0, -6.0, -7.0), abs=0.6)
+    v.advance(10.0)
+    assert v.state.position == pytest.approx((12.0, -6.0, -7.0), abs=0.25)
     assert ap.mode is FlightMode.HOLD  # goto stays in Hold, as on PX4
     assert ap.orbit(4.0, 2.0, 0, centre=(12.0, -2.0)).result == Result.ACCEPTED
     v.advance(10.0)
@@ -113,10 +116,9 @@ def test_goto_orbit_and_return_to_launch():
     for _ in range(50):
         v.advance(0.1)
         radii.append(math.hypot(v.state.position[0] - 12.0, v.state.position[1] + 2.0))
-    assert min(radii) > 3.7 and max(radii) < 4.3
-    # PX4 flies an orbit slower than asked (orbit_speed_as_flown)
-    flown = 2.0 * ap.config.orbit_speed_as_flown
-    assert math.hypot(*v.state.velocity[:2]) == pytest.approx(flown, abs=0.2)
+    assert min(radii) > 3.7 and max(radii) < 4.45  # PX4 SITL: 4.9-5.5 m on 5 m
+    # PX4 flies an orbit slower than asked (its velocity loop lags the turning setpoint)
+    assert 1.1 < math.hypot(*v.state.velocity[:2]) < 1.7
     assert ap.return_to_launch().result == Result.ACCEPTED
     v.advance(60.0)
     assert not ap.armed and ap.landed
@@ -174,7 +176,8 @@ def test_lost_offboard_setpoints_hold():
     for _ in range(20):  # 2 s of setpoints at 10 Hz
         offboard(v, (2.0, 0.0, 0.0))
         v.advance(0.1)
-    assert v.state.velocity[0] == pytest.approx(2.0, abs=0.2)
+    # PX4 SITL reached ~1.6 m/s of 2 (its velocity integral takes up the drag slowly).
+    assert v.state.velocity[0] == pytest.approx(1.5, abs=0.3)
     assert v.autopilot.mode is FlightMode.OFFBOARD
     v.advance(1.5)  # setpoints stop
     assert v.autopilot.mode is FlightMode.HOLD and v.autopilot.failsafe
@@ -228,7 +231,8 @@ def test_geofence_breach_holds_or_lands(action, mode):
     assert ap.mode is mode
     assert "Geofence breached" in texts(v)
     v.advance(5.0)
-    assert math.hypot(*v.state.position[:2]) < 19.0  # braked near the fence
+    # Braked near the fence: 4 m/s needs 5-6 m on PX4 SITL (docs/safety.md).
+    assert math.hypot(*v.state.position[:2]) < 21.0
 
 
 def test_low_battery_lands_and_prevents_arming():

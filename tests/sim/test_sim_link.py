@@ -117,6 +117,18 @@ def test_commands_for_another_system_are_ignored_and_unknown_ones_unsupported(po
             assert station.command(command) == mavlink.MAV_RESULT_UNSUPPORTED
 
 
+def test_the_brakes_limits_are_read_and_pause_continue_is_unsupported_as_on_px4(port, station):
+    """The service reads MPC_ACC_HOR and MPC_JERK_AUTO at connect (PX4 SITL: 3 and 4);
+    PX4 SITL answered DO_PAUSE_CONTINUE (193) UNSUPPORTED, and did nothing."""
+    with running(SimSettings(base_port=port, speed=4.0, estimator_ready_s=0.3)):
+        station.wait("HEARTBEAT")
+        for name, value in ((b"MPC_ACC_HOR", 3.0), (b"MPC_JERK_AUTO", 4.0)):
+            station.mav.param_request_read_send(1, 1, name, -1)
+            answer = station.wait("PARAM_VALUE", 5.0, lambda m, n=name: m.param_id == n.decode())
+            assert answer.param_value == pytest.approx(value)
+        assert station.command(193, 0.0) == mavlink.MAV_RESULT_UNSUPPORTED
+
+
 def test_offboard_stream_loss_over_the_link_holds(port, station):
     overrides = {"offboard_loss_timeout_s": 0.5}
     with running(SimSettings(base_port=port, speed=4.0, estimator_ready_s=0.3, **overrides)) as sim:
@@ -140,7 +152,8 @@ def test_offboard_stream_loss_over_the_link_holds(port, station):
             )
             heartbeats += [m for m in station.receive(0.05) if m.get_type() == "HEARTBEAT"]
         heartbeat = heartbeats[-1]
-        assert sim.vehicles[0].state.velocity[0] == pytest.approx(2.0, abs=0.3)
+        # PX4 SITL reached ~1.6 m/s of 2 so soon (its velocity integral takes up the drag)
+        assert sim.vehicles[0].state.velocity[0] == pytest.approx(1.6, abs=0.35)
         assert heartbeat.custom_mode == 6 << 16 and heartbeat.base_mode == 0x91
         # Stop streaming: within the loss timeout the vehicle is back in Hold, in failsafe.
         heartbeat = station.wait("HEARTBEAT", 3.0, lambda m: m.custom_mode == (4 << 16 | 3 << 24))

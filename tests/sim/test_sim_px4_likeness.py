@@ -88,10 +88,11 @@ def test_home_is_set_at_arming_and_follows_the_disarmed_vehicle_the_local_origin
             north = FieldFrame((boot_home.latitude_deg, boot_home.longitude_deg, 0.0)).to_ned(
                 (moved.latitude_deg, moved.longitude_deg, 0.0)
             )[0]
-            assert north == pytest.approx(10.0, abs=0.5)  # home came along after the landing
+            # home came along after the landing (which drifts on a little, as PX4's did)
+            assert north == pytest.approx(10.0, abs=0.8)
             # ...while the local frame keeps its origin where the vehicle booted.
             local = (await gs.telemetry.position_velocity_ned()).position
-            assert local.north_m == pytest.approx(10.0, abs=0.5)
+            assert local.north_m == pytest.approx(10.0, abs=0.8)
 
     with running(settings(port)) as sim:
         asyncio.run(flight(sim))
