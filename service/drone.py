@@ -44,6 +44,7 @@ from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
+from .braking import BrakingLimits, rest_distance
 from .frames import FieldFrame, Geo, Ned
 from .intent_order import admit
 from .types import Action, CommandRecord, DroneState, Intent
@@ -51,11 +52,7 @@ from .vehicle_link import LinkError, VehicleLink
 
 log = logging.getLogger(__name__)
 
-# Where a braking vehicle comes to rest: it flies on for the command's latency, then slows at
-# a steady rate. PX4 SITL, stopped from 3.7 m/s, came to rest 4.5 m on (docs/sim.md).
-BRAKE_LATENCY_S = 0.5
-BRAKE_DECELERATION = 2.5  # m/s^2
-STOP_NEAR_M = 2.0  # a stop is done when slow and this near where it was aimed
+OFFBOARD_INSTANT_S = 0.1  # a brake's Offboard lasts this long before Hold (hold_afresh)
 _WAIT_FOR_LINK = (Action.LAND, Action.STOP, Action.HOVER)  # they wait for a lost link
 RETRY_S = 1.0  # a land, stop or hover that failed goes again after this
 LIVE_RETRIES = 5  # ... at most this many times while the link is up (unbounded while down)
@@ -78,10 +75,15 @@ class DroneSettings:
     settled_speed_m_s : float
         ...moving slower than this; a stop or hover is done below this speed.
     stop_confirm_s : float
-        How long a stop's reposition may take to bring the vehicle to rest before it is sent
-        again from where the vehicle is then (measured: ``docs/sim.md``).
+        How long each of a stop's two commands may take (to the turning point, then to rest)
+        before the anchor is sent again from where the vehicle is then (measured on PX4:
+        ``docs/safety.md``; it has not been needed there).
+    brake_lag_s : float
+        How far the vehicle runs ahead of its braking trajectory, in seconds of its speed
+        (:func:`service.braking.rest_distance`; 0.4 s measured on PX4's SIH quadrotor).
     user_clearance_m : float
-        The closest a summon's straight path may pass the user.
+        The safety distance: the closest a summon's straight path, or the point where the
+        vehicle would come to rest if it braked, may come to the user (horizontally).
     height_tolerance_m : float
         Take-off is done within this of the height.
     field_origin : tuple of float, optional
@@ -98,8 +100,9 @@ class DroneSettings:
     action_timeout_s: float = 60.0
     arrive_tolerance_m: float = 0.5
     settled_speed_m_s: float = 0.3
-    stop_confirm_s: float = 6.0
-    user_clearance_m: float = 1.5
+    stop_confirm_s: float = 8.0
+    brake_lag_s: float = 0.4
+    user_clearance_m: float = 2.0
     height_tolerance_m: float = 0.3
     field_origin: Geo | None = None
     history: int = 200
@@ -114,6 +117,7 @@ class DroneSettings:
             "arrive_tolerance_m",
             "settled_speed_m_s",
             "stop_confirm_s",
+            "brake_lag_s",
             "user_clearance_m",
             "height_tolerance_m",
         ):
@@ -184,10 +188,11 @@ class Drone:
         self._loop_thread: int | None = None
         self._tasks: list[asyncio.Task] = []
         self._wake: asyncio.Event | None = None
-        self._waiting: _Request | None = None
+        self._queue: deque[_Request] = deque()  # waiting, oldest first (intent_order)
         self._running: _Request | None = None
         self._current: asyncio.Task | None = None
         self._closed = False
+        self.brake_commands = 0  # repositions sent by stops and hovers (two a stop, planned)
 
     # -- public API --------------------------------------------------------------------------
 
@@ -208,8 +213,13 @@ class Drone:
 
     @property
     def waiting(self) -> Intent | None:
-        """The intent that runs next, if any (at most one waits)."""
-        return self._waiting.intent if self._waiting is not None else None
+        """The intent that runs next, if any."""
+        return self._queue[0].intent if self._queue else None
+
+    @property
+    def queue(self) -> list[Intent]:
+        """Every intent waiting, the next first (at most ``intent_order.QUEUE_LENGTH``)."""
+        return [request.intent for request in self._queue]
 
     @property
     def commands(self) -> list[CommandRecord]:
@@ -234,7 +244,7 @@ class Drone:
         self._wake = asyncio.Event()
         await self._link.start()
         self._tasks.append(asyncio.create_task(self._worker(), name="drone-worker"))
-        if self._waiting is not None:
+        if self._queue:
             self._wake.set()
 
     async def close(self) -> None:
@@ -242,9 +252,8 @@ class Drone:
         if self._closed:
             return
         self._closed = True
-        if self._waiting is not None:
-            self._record(self._waiting, "failed: the drone adapter closed", 0.0)
-            self._waiting = None
+        while self._queue:
+            self._record(self._queue.popleft(), "failed: the drone adapter closed", 0.0)
         if self._current is not None:
             self._current.cancel()
         for task in self._tasks:
@@ -285,18 +294,41 @@ class Drone:
             self._record(new, "failed: the drone adapter is closed", 0.0)
             return
         running = self._running.intent if self._running is not None else None
-        waiting = self._waiting.intent if self._waiting is not None else None
-        admission = admit(intent, running, waiting)
+        admission = admit(intent, running, tuple(self.queue))
         if admission.dropped:
             self._record(new, admission.dropped, 0.0)
             return
-        if self._waiting is not None:
-            self._supersede(self._waiting, f"superseded by {intent.action.value}")
-        self._waiting = new
+        displaced = [r for r in self._queue if any(r.intent is d for d in admission.displaced)]
+        for request in displaced:
+            self._queue.remove(request)
+            self._supersede(request, f"superseded by {intent.action.value}")
+        self._queue.append(new)
         if admission.preempt and self._current is not None and not self._current.done():
             self._current.cancel()
         if self._wake is not None:
             self._wake.set()
+
+    async def stop_and_hold(
+        self, source: str, timeout: float | None = None
+    ) -> CommandRecord | None:
+        """The stop: brake to a standstill where the vehicle can and hold there; wait for it.
+
+        A ``stop`` intent from ``source`` through the intent order (it halts a summon, an
+        orbit or a climb at once and never cancels a landing), carried out by the brake of
+        :meth:`_brake`. Returns its record once the adapter is done with it (``"ok"``: at rest
+        and holding; ``"superseded: a land ..."``: a landing goes on), or None if
+        ``timeout`` seconds pass first (the brake goes on). Call it on the adapter's loop.
+        """
+        intent = Intent(Action.STOP, source, reason="stop: brake and hold")
+        self.request(intent)
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            record = next((r for r in reversed(self._records) if r.intent is intent), None)
+            if record is not None:
+                return record
+            if deadline is not None and time.monotonic() >= deadline:
+                return None
+            await asyncio.sleep(0.02)
 
     # -- the worker --------------------------------------------------------------------------
 
@@ -305,9 +337,8 @@ class Drone:
         while True:
             await self._wake.wait()
             self._wake.clear()
-            while self._waiting is not None:
-                request, self._waiting = self._waiting, None
-                await self._run(request)
+            while self._queue:
+                await self._run(self._queue.popleft())
 
     async def _run(self, request: _Request) -> None:
         intent = request.intent
@@ -325,8 +356,8 @@ class Drone:
         finally:
             self._current = self._running = None
         if task.cancelled():
-            waiting = self._waiting.intent.action.value if self._waiting is not None else "?"
-            result = f"superseded by {waiting}"
+            newest = self._queue[-1].intent.action.value if self._queue else "?"
+            result = f"superseded by {newest}"
         else:
             error = task.exception()
             if error is None:
@@ -432,30 +463,78 @@ class Drone:
         )
 
     async def _brake(self, intent: Intent) -> None:
-        """Stop and hold: a reposition to where the vehicle comes to rest, until it has.
+        """Stop and hold: Hold entered afresh, confirmed at a standstill in telemetry.
 
-        PX4 ignores a switch to Hold while in Hold, and a goto runs inside Hold, so Hold
-        alone does not stop a summon; a reposition does, on PX4 and on the simulator. Done
-        when the vehicle is under ``settled_speed_m_s`` near where it was aimed; sent again
-        from where the vehicle is if that has not happened within ``stop_confirm_s``.
+        **Hold entered from another mode** (:meth:`VehicleLink.hold_afresh`: an instant of
+        Offboard with no acceleration asked, then Hold). Entered so, PX4's Hold brakes along
+        its own jerk-limited trajectory from the vehicle's state to where that can stop,
+        and the instant of Offboard clears the velocity loop's integral, which otherwise
+        carries a braking vehicle on past its stop point and then back. Measured on PX4
+        SITL against the other ways (``docs/safety.md``): from 3.9 m/s it stopped 5.5 m on
+        and came back 0.02 m; a reposition to the point it would reach stopped as short
+        and came back 0.5-1.2 m (a second reposition where it turned: 0.2-0.5 m); Hold
+        alone does nothing to a goto (a goto runs inside Hold).
+
+        If the vehicle refuses Offboard, it brakes by repositions: to the point where its
+        trajectory stops within its limits (:meth:`_brake_by_reposition`), then where it
+        turns. Done when slower than ``settled_speed_m_s``; if that has not happened
+        within ``stop_confirm_s``, a reposition to where it is then (counted in
+        :attr:`brake_commands`, as every command of a brake).
         """
         if not self._state.in_air:
             return  # on the ground nothing moves
         if self._state.flight_mode == "LAND":
             return  # landing is already the safest way to stop
-        bound = self.settings.stop_confirm_s
+        if self._link.global_position is None:
+            raise _Failed("the vehicle has not reported its position yet")
+        bound, settled = self.settings.stop_confirm_s, self.settings.settled_speed_m_s
+        course = self._course()
+        if course is not None:
+            try:
+                self.brake_commands += 1
+                await self._link.hold_afresh(OFFBOARD_INSTANT_S)
+            except LinkError as error:
+                if not self._state.connected:
+                    raise _Failed(str(error)) from None
+                log.warning("drone: %s; braking by reposition instead", error)
+                await self._brake_by_reposition(*course)
         attempt = 0
         while True:
-            attempt += 1
             try:
-                rest = self._rest_point()
-                await self._reposition(rest)
-                await self._link.wait_until(self._at_rest_near(rest), "standstill", bound)
+                await self._link.wait_until(lambda _: self._speed() < settled, "standstill", bound)
                 return
             except LinkError as error:
                 if not self._state.connected:
                     raise _Failed(str(error)) from None
-                log.warning("drone: still moving after stop attempt %d; sending it again", attempt)
+            attempt += 1
+            log.warning("drone: not at rest %.0f s into a stop (%d); holding here", bound, attempt)
+            here = self._course()
+            anchor = self._rest_point(*here) if here else self._link.global_position
+            assert anchor is not None
+            self.brake_commands += 1
+            await self._reposition(anchor)
+
+    async def _brake_by_reposition(
+        self, direction: tuple[float, float], speed: float, along: float
+    ) -> None:
+        """Brake with repositions (a vehicle without Offboard): to where PX4's trajectory
+        comes to rest from ``speed`` and acceleration ``along`` within its limits
+        (MPC_ACC_HOR, MPC_JERK_AUTO read from the vehicle; the shortest stop they allow, a
+        point nearer makes it turn back), then, once it no longer moves on along its
+        course, to where it is (it runs ahead of its trajectory while braking)."""
+        self.brake_commands += 1
+        await self._reposition(self._rest_point(direction, speed, along))
+        try:
+            turned = self._no_longer_ahead(direction)
+            await self._link.wait_until(turned, "the turn", self.settings.stop_confirm_s)
+        except LinkError as error:
+            if not self._state.connected:
+                raise _Failed(str(error)) from None
+        here = self._course()
+        anchor = self._rest_point(*here) if here else self._link.global_position
+        assert anchor is not None
+        self.brake_commands += 1
+        await self._reposition(anchor)
 
     async def _summon(self, intent: Intent) -> None:
         target = intent.target_ned
@@ -487,7 +566,28 @@ class Drone:
                 and self._speed() < settled
             )
 
-        await self._wait_until(arrived, f"arrival at {tuple(round(c, 1) for c in target)}")
+        def rest_gap() -> float:
+            """How far from the user the vehicle would come to rest if it braked now."""
+            rest = self.predicted_rest()
+            if user is None or rest is None:
+                return math.inf
+            return math.hypot(rest[0] - user[0], rest[1] - user[1])
+
+        clearance = self.settings.user_clearance_m
+        await self._wait_until(
+            lambda s: arrived(s) or rest_gap() < clearance,
+            f"arrival at {tuple(round(c, 1) for c in target)}",
+        )
+        gap = rest_gap()
+        if gap < clearance and not arrived(self._state):
+            # It comes on faster than it can stop short of the user (the user's own
+            # summon never does: the aim is summon_stop_distance_m short and PX4 slows into
+            # it; a vehicle or a person that does not behave might).
+            await self._brake(intent)
+            raise _Failed(
+                f"braked: it would have come to rest {gap:.1f} m from the user "
+                f"(safety distance {clearance:g} m)"
+            )
 
     async def _circle(self, intent: Intent) -> None:
         radius = intent.radius_m if intent.radius_m is not None else self.settings.orbit_radius_m
@@ -518,31 +618,58 @@ class Drone:
         lat, lon, alt = point
         await self._call("goto_location", lambda a: a.goto_location(lat, lon, alt, math.nan))
 
-    def _at_rest_near(self, rest: Geo) -> Callable[[DroneState], bool]:
-        """A condition: slower than ``settled_speed_m_s`` and within :data:`STOP_NEAR_M` of
-        ``rest`` (a vehicle slowing through zero as it turns back after an overshoot is not
-        at rest; PX4 creeps its last metre to a reposition target, which is)."""
-        field = FieldFrame(rest)
+    def _no_longer_ahead(self, course: tuple[float, float]) -> Callable[[DroneState], bool]:
+        """A condition: the velocity along ``course`` (a unit vector north, east) is below
+        ``settled_speed_m_s``: the vehicle has reached the furthest point of its stop."""
 
-        def at_rest(_: DroneState) -> bool:
-            position = self._link.global_position
-            if position is None or self._speed() >= self.settings.settled_speed_m_s:
+        def turned(_: DroneState) -> bool:
+            velocity = self._link.velocity_ned
+            if velocity is None:
                 return False
-            return math.hypot(*field.to_ned(position)[:2]) < STOP_NEAR_M
+            along = velocity[0] * course[0] + velocity[1] * course[1]
+            return along < self.settings.settled_speed_m_s
 
-        return at_rest
+        return turned
 
-    def _rest_point(self) -> Geo:
-        """Where the vehicle comes to rest if it brakes now (``v * latency + v^2 / 2a``
-        ahead), at its current altitude (WGS84)."""
-        position, velocity = self._link.global_position, self._link.velocity_ned
-        if position is None:
-            raise _Failed("the vehicle has not reported its position yet")
+    @property
+    def braking_limits(self) -> BrakingLimits:
+        """The vehicle's trajectory limits as read at connect (PX4's defaults until then)."""
+        return BrakingLimits.from_parameters(self._link.parameters)
+
+    def _course(self) -> tuple[tuple[float, float], float, float] | None:
+        """The horizontal course now: unit direction (north, east), speed and acceleration
+        along it; None when slower than ``settled_speed_m_s`` (nothing to brake)."""
+        velocity = self._link.velocity_ned
         if velocity is None:
-            return position
-        vn, ve, _ = velocity
-        reach = BRAKE_LATENCY_S + math.hypot(vn, ve) / (2 * BRAKE_DECELERATION)  # seconds of v
-        return FieldFrame(position).to_global((vn * reach, ve * reach, 0.0))
+            return None
+        speed = math.hypot(velocity[0], velocity[1])
+        if speed < self.settings.settled_speed_m_s:
+            return None
+        direction = (velocity[0] / speed, velocity[1] / speed)
+        acceleration = self._link.acceleration_ned() or (0.0, 0.0)
+        along = acceleration[0] * direction[0] + acceleration[1] * direction[1]
+        return direction, speed, along
+
+    def _rest_point(self, direction: tuple[float, float], speed: float, along: float) -> Geo:
+        """Where PX4's trajectory comes to rest from ``speed`` and acceleration ``along``
+        (WGS84, at the current altitude): the brake's aim."""
+        position = self._link.global_position
+        assert position is not None
+        ahead = rest_distance(speed, along, self.braking_limits, lag_s=0.0)
+        return FieldFrame(position).to_global((direction[0] * ahead, direction[1] * ahead, 0.0))
+
+    def predicted_rest(self) -> Ned | None:
+        """Where the vehicle would come to rest if it braked now (field frame, its height):
+        the trajectory's stop plus ``brake_lag_s`` of its speed. None without a position."""
+        here = self._state.field_ned
+        if here is None:
+            return None
+        course = self._course()
+        if course is None:
+            return here
+        (dn, de), speed, along = course
+        ahead = rest_distance(speed, along, self.braking_limits, self.settings.brake_lag_s)
+        return (here[0] + dn * ahead, here[1] + de * ahead, here[2])
 
     async def _call(self, name: str, fn: Callable[[Any], Awaitable[Any]]) -> Any:
         try:

@@ -1,7 +1,7 @@
-"""Which intent the drone carries out: an order by safety, pure logic.
+"""Which intent the drone carries out: an order by safety and by the user's newest wish.
 
-The drone adapter runs one intent at a time and keeps at most one waiting. Intents rank by
-how safe the vehicle is once they are done:
+The drone adapter runs one intent at a time and keeps a short queue of the ones waiting
+(at most :data:`QUEUE_LENGTH`). Intents rank by how safe the vehicle is once they are done:
 
 =========  ====  =================================================================
 action     rank  why
@@ -20,13 +20,21 @@ A new intent
 
 1. is dropped if a land or a stop is running and it ranks lower (a hover never cancels a
    land, nor does a stop; a stop is replaced by nothing but a land);
-2. is dropped if the waiting intent ranks higher (a waiting land is never replaced by the
-   stream-loss hover);
-3. otherwise becomes the waiting intent (the one it displaces is superseded), and if it
-   ranks higher than the running intent it preempts it (a hover or a stop halts a summon
-   at once; a land or a stop does not wait for a take-off to finish).
+2. is dropped if a land or a stop is waiting and it ranks lower (a waiting land is never
+   replaced by the stream-loss hover);
+3. otherwise joins the queue, and if it ranks higher than the running intent it preempts
+   it (a hover or a stop halts a summon at once; a land or a stop does not wait for a
+   take-off to finish). Where it joins is **the user's newest wish wins**:
 
-Equal ranks queue: a circle mimed during a summon runs once the summon has arrived.
+   * a wish to stay (hover, stop, land) replaces every intent waiting before it: the
+     person who mimed "summon, circle, hover" wants the drone to stay, not to fly the
+     summon and the circle afterwards;
+   * a wish to move (take-off, summon, circle) queues behind the ones waiting, so a mime
+     made while a manoeuvre is still under way (a 13 s take-off on PX4) is carried out
+     after it, in the order mimed; a full queue gives up its oldest wish for the new one.
+
+Every intent dropped or displaced is recorded (``"superseded..."``) and shown on the
+console's command log: none is lost silently.
 """
 
 from __future__ import annotations
@@ -43,36 +51,46 @@ RANK: dict[Action, int] = {
     Action.SUMMON: 0,
     Action.CIRCLE: 0,
 }
-_FINAL = (Action.LAND, Action.STOP)  # running, they let nothing lower cut in
+QUEUE_LENGTH = 3  # intents waiting at most (a mime takes 1.5-3 s: a 13 s take-off holds ~3)
+_FINAL = (Action.LAND, Action.STOP)  # running or waiting, they let nothing lower in
+_STAY = (Action.LAND, Action.STOP, Action.HOVER)  # they replace the wishes before them
 
 
 @dataclass(frozen=True)
 class Admission:
     """What to do with a new intent.
 
-    ``dropped`` says why the new intent is not kept (``""``: it is); ``displaced`` is the
-    waiting intent it replaces (recorded superseded); ``preempt`` whether the running
-    intent is cancelled for it.
+    ``dropped`` says why the new intent is not kept (``""``: it is); ``displaced`` are the
+    waiting intents it replaces (recorded superseded); ``preempt`` whether the running
+    intent is cancelled for it. A kept intent goes at the end of the queue, after the
+    displaced ones are taken out.
     """
 
     dropped: str = ""
-    displaced: Intent | None = None
+    displaced: tuple[Intent, ...] = ()
     preempt: bool = False
 
 
-def admit(new: Intent, running: Intent | None, waiting: Intent | None) -> Admission:
-    """Decide where ``new`` goes, given the running and the waiting intent.
+def admit(new: Intent, running: Intent | None, waiting: tuple[Intent, ...] = ()) -> Admission:
+    """Decide where ``new`` goes, given the running intent and the queue (oldest first).
 
     >>> land, hover = Intent(Action.LAND, "rest"), Intent(Action.HOVER, "safety")
-    >>> admit(hover, None, land).dropped
+    >>> admit(hover, None, (land,)).dropped
     'superseded: a land is waiting'
-    >>> admit(land, Intent(Action.SUMMON, "alice"), None).preempt
+    >>> admit(land, Intent(Action.SUMMON, "alice")).preempt
+    True
+    >>> take_off, circle = Intent(Action.TAKE_OFF, "alice"), Intent(Action.CIRCLE, "alice")
+    >>> admit(circle, take_off, (Intent(Action.HOVER, "alice"),)) == Admission()
     True
     """
     rank = RANK[new.action]
     if running is not None and running.action in _FINAL and rank < RANK[running.action]:
         return Admission(dropped=f"superseded: a {running.action.value} is under way")
-    if waiting is not None and rank < RANK[waiting.action]:
-        return Admission(dropped=f"superseded: a {waiting.action.value} is waiting")
+    for queued in waiting:
+        if queued.action in _FINAL and rank < RANK[queued.action]:
+            return Admission(dropped=f"superseded: a {queued.action.value} is waiting")
     preempt = running is not None and rank > RANK[running.action]
-    return Admission(displaced=waiting, preempt=preempt)
+    if new.action in _STAY:
+        return Admission(displaced=tuple(waiting), preempt=preempt)
+    overflow = max(0, len(waiting) + 1 - QUEUE_LENGTH)  # a full queue: the oldest give way
+    return Admission(displaced=tuple(waiting[:overflow]), preempt=preempt)

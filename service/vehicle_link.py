@@ -21,9 +21,11 @@ system is heard again.
 from __future__ import annotations
 
 import asyncio
+import json
 import logging
 import math
 import time
+from collections import deque
 from collections.abc import AsyncIterator, Awaitable, Callable
 from types import SimpleNamespace
 from typing import Any
@@ -32,6 +34,11 @@ from .frames import FieldFrame, Geo
 from .types import DroneState
 
 log = logging.getLogger(__name__)
+
+
+PARAMETERS = ("MPC_ACC_HOR", "MPC_JERK_AUTO")
+"""The autopilot's parameters read at connect (the brake's limits, :mod:`service.braking`)."""
+ACCELERATION_WINDOW_S = 0.3  # the acceleration is the velocity's slope over this long
 
 
 class LinkError(Exception):
@@ -43,7 +50,10 @@ def load_mavsdk() -> SimpleNamespace:
     # importable by the pure safety gate (service.safety) without it.
     from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkError
     from mavsdk.asyncio.plugins.action import ActionAsync, OrbitYawBehavior
+    from mavsdk.asyncio.plugins.mavlink_direct import MavlinkDirectAsync
+    from mavsdk.asyncio.plugins.param import ParamAsync
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+    from mavsdk.plugins.mavlink_direct import MavlinkMessage
 
     return SimpleNamespace(
         ComponentType=ComponentType,
@@ -52,6 +62,9 @@ def load_mavsdk() -> SimpleNamespace:
         MavsdkError=MavsdkError,
         ActionAsync=ActionAsync,
         OrbitYawBehavior=OrbitYawBehavior,
+        MavlinkDirectAsync=MavlinkDirectAsync,
+        MavlinkMessage=MavlinkMessage,
+        ParamAsync=ParamAsync,
         TelemetryAsync=TelemetryAsync,
     )
 
@@ -78,9 +91,13 @@ class VehicleLink:
             self._set_field(tuple(field_origin))  # type: ignore[arg-type]
         self.global_position: tuple[float, float, float] | None = None  # lat, lon, alt AMSL
         self.velocity_ned: tuple[float, float, float] | None = None
+        self.parameters: dict[str, float] = {}  # those of PARAMETERS the vehicle answered
+        self._velocities: deque[tuple[float, float, float]] = deque(maxlen=64)  # t, vn, ve
         self.mavsdk_types: SimpleNamespace | None = None
         self._mavsdk: Any = None
         self._action: Any = None
+        self._direct: Any = None  # raw MAVLink: the brake's offboard instant (hold_afresh)
+        self._system_id = 1
         self._tasks: list[asyncio.Task] = []
         self._calls: set[asyncio.Task] = set()  # MAVSDK calls in flight (in executor threads)
         self._call_lock: asyncio.Lock | None = None
@@ -128,8 +145,9 @@ class VehicleLink:
             self._mavsdk = None
         self.state.connected = False
 
-    async def call(self, name: str, fn: Callable[[Any], Awaitable[Any]]) -> Any:
-        """Run ``fn(action_plugin)``, serialised with other calls and shielded from cancel.
+    async def call(self, name: str, fn: Callable[[Any], Awaitable[Any]], plugin: Any = None) -> Any:
+        """Run ``fn(action_plugin)`` (or ``fn(plugin)``), serialised with other calls and
+        shielded from cancel.
 
         Raises
         ------
@@ -137,7 +155,8 @@ class VehicleLink:
             On a timeout or a MAVSDK error (with the autopilot's STATUSTEXT, if it said why).
         """
         assert self._call_lock is not None and self.mavsdk_types is not None
-        lock, action, m = self._call_lock, self._action, self.mavsdk_types
+        lock, m = self._call_lock, self.mavsdk_types
+        action = self._action if plugin is None else plugin
         since = time.monotonic()
 
         async def locked() -> Any:
@@ -158,6 +177,53 @@ class VehicleLink:
             if text and self._status_since >= since:
                 why = f"{why} ({text})"
             raise LinkError(f"{name}: {why}") from None
+
+    async def hold_afresh(self, dwell_s: float) -> None:
+        """Enter Hold from another mode, so that the autopilot brakes on its own terms.
+
+        PX4 (and the simulator) ignore a switch to Hold while in Hold, where a goto runs;
+        entered from another mode, Hold brakes to the point its trajectory can stop at,
+        starting from the vehicle's own state. The other mode is Offboard, for ``dwell_s``:
+        one setpoint asking for no acceleration at all (no position, no velocity), then
+        Offboard, then Hold. An acceleration setpoint also clears the velocity loop's
+        integral, which otherwise carries a braking vehicle on past its stop and back.
+        One setpoint only, not a stream: if nothing follows it (this process hangs), the
+        autopilot's own offboard-loss failsafe ends Offboard within COM_OF_LOSS_T.
+
+        Raises
+        ------
+        LinkError
+            If the autopilot refuses Offboard (it is then still in its old mode) or a call
+            fails; the caller brakes another way.
+        """
+        m = self.mavsdk_types
+        assert m is not None and self._direct is not None
+        target = {"target_system": self._system_id, "target_component": 1}
+        setpoint = {
+            **target,
+            "time_boot_ms": 0,
+            "coordinate_frame": 1,  # MAV_FRAME_LOCAL_NED
+            "type_mask": 0b110000111111,  # position, velocity, yaw, yaw rate ignored
+            **{f: 0.0 for f in ("x", "y", "z", "vx", "vy", "vz", "afx", "afy", "afz")},
+            "yaw": 0.0,
+            "yaw_rate": 0.0,
+        }
+        offboard = {**target, "command": 176, "confirmation": 0, "param1": 1.0, "param2": 6.0}
+        offboard.update({f"param{i}": 0.0 for i in range(3, 8)})
+
+        def message(name: str, fields: dict) -> Any:
+            return m.MavlinkMessage(name, 0, 0, self._system_id, 1, json.dumps(fields))
+
+        async def to_offboard(direct: Any) -> None:
+            await direct.send_message(message("SET_POSITION_TARGET_LOCAL_NED", setpoint))
+            ack = await direct.send_command(message("COMMAND_LONG", offboard))
+            result = json.loads(ack.fields_json).get("result") if ack.fields_json else None
+            if result != 0:
+                raise m.MavsdkError(f"Offboard refused (MAV_RESULT {result})")
+
+        await self.call("offboard", to_offboard, plugin=self._direct)
+        await asyncio.sleep(dwell_s)
+        await self.call("hold", lambda action: action.hold())
 
     async def wait_until(
         self, done: Callable[[DroneState], bool], what: str, timeout: float
@@ -180,6 +246,8 @@ class VehicleLink:
             if system is None:
                 await asyncio.sleep(0.5)  # destroy() ends the wait with None
         self._action = m.ActionAsync(system)
+        self._direct = m.MavlinkDirectAsync(system)
+        self._system_id = await system.get_system_id()
         telemetry = m.TelemetryAsync(system)
         self.state.connected = await system.is_connected()
         log.info("drone: autopilot discovered on %s", self.url)
@@ -201,6 +269,7 @@ class VehicleLink:
             p, v = pv.position, pv.velocity
             s.position_ned = (p.north_m, p.east_m, p.down_m)
             s.velocity_ned = self.velocity_ned = (v.north_m_s, v.east_m_s, v.down_m_s)
+            self._velocities.append((time.monotonic(), v.north_m_s, v.east_m_s))
 
         def armed(value: bool) -> None:
             s.armed = value
@@ -241,6 +310,44 @@ class VehicleLink:
         ]
         for stream, apply in streams:
             self._tasks.append(asyncio.create_task(self._follow(stream, apply)))
+        self._tasks.append(asyncio.create_task(self._read_parameters(m.ParamAsync(system))))
+
+    async def _read_parameters(self, param: Any) -> None:
+        """Read :data:`PARAMETERS` once; one the vehicle does not answer is left out (the
+        caller keeps its default)."""
+        for name in PARAMETERS:
+            try:
+                value = await asyncio.wait_for(param.get_param_float(name), self.command_timeout_s)
+            except Exception as error:  # MavsdkError, a timeout: the default stays
+                log.warning("drone: parameter %s not read (%s)", name, error)
+                continue
+            if isinstance(value, float) and math.isfinite(value):
+                self.parameters[name] = value
+                log.info("drone: %s = %g", name, value)
+
+    def acceleration_ned(self) -> tuple[float, float] | None:
+        """Horizontal acceleration (north, east, m/s^2): the least-squares slope of the
+        velocity over the last :data:`ACCELERATION_WINDOW_S`; None with fewer than 3 samples."""
+        if not self._velocities:
+            return None
+        newest = self._velocities[-1][0]
+        window = [v for v in self._velocities if newest - v[0] <= ACCELERATION_WINDOW_S]
+        if len(window) < 3:
+            return None
+        times = [t for t, _, _ in window]
+        mean_t = sum(times) / len(times)
+        spread = sum((t - mean_t) ** 2 for t in times)
+        if spread <= 0:
+            return None
+        slopes = []
+        for axis in (1, 2):
+            values = [v[axis] for v in window]
+            mean_v = sum(values) / len(values)
+            slopes.append(
+                sum((t - mean_t) * (x - mean_v) for t, x in zip(times, values, strict=True))
+                / spread
+            )
+        return slopes[0], slopes[1]
 
     async def _follow(self, stream: AsyncIterator[Any], apply: Callable[[Any], None]) -> None:
         """Apply each item of a telemetry stream to the state until cancelled."""

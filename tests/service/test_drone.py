@@ -163,46 +163,159 @@ async def test_circle_orbits_the_current_position(flight: Flight) -> None:
     assert turned > math.pi, turned  # it goes round, not back and forth
 
 
-async def test_equal_ranks_queue_and_the_newest_waiting_one_wins(flight: Flight) -> None:
+async def test_wishes_to_move_queue_in_the_order_mimed(flight: Flight) -> None:
     drone = flight.drone
     await airborne(drone)
-    running = Intent("summon", "alice", target_ned=(8.0, 8.0, -3.0))
-    waiting = Intent("circle", "alice")
+    running = Intent("summon", "alice", target_ned=(6.0, 6.0, -3.0))
+    circle = Intent("circle", "alice")
     newest = Intent("summon", "alice", target_ned=(2.0, 2.0, -3.0))
     drone.request(running)
     await until(lambda: speed(drone.state) > 0.5, 10, "the summon under way")
-    drone.request(waiting)  # the same rank as the running summon: it waits...
-    record = await do(drone, newest)  # ...and a newer one of that rank replaces it
+    drone.request(circle)  # the same rank as the running summon: it waits...
+    drone.request(newest)  # ...and so does the next one, after it
+    assert drone.queue == [circle, newest]
+    record = await do(drone, newest, timeout=60)
     assert record.result == "ok", record
-    assert next(c for c in drone.commands if c.intent is running).result == "ok"  # not cut
-    assert next(c for c in drone.commands if c.intent is waiting).result == "superseded by summon"
+    earlier = [next(c for c in drone.commands if c.intent is i).result for i in (running, circle)]
+    assert earlier == ["ok", "ok"], earlier
+
+
+async def test_mimes_made_during_a_long_take_off_are_each_carried_out(flight: Flight) -> None:
+    """PX4 took 13.3 s to take off and the scripted person mimed hover and circle meanwhile:
+    the circle was dropped ("superseded: a hover is waiting") in both runs. Now both wait
+    for the take-off and are carried out in the order mimed."""
+    drone = flight.drone
+    take_off = Intent("take_off", "alice", height_m=3.0)
+    hover, circle = Intent("hover", "alice"), Intent("circle", "alice")
+    drone.request(take_off)
+    await until(lambda: drone.running is take_off, 5, "the take-off under way")
+    drone.request(hover)
+    drone.request(circle)
+    assert drone.running is take_off and drone.queue == [hover, circle]
+    record = await until_recorded(drone, circle, 60)
+    results = [next(c for c in drone.commands if c.intent is i).result for i in (take_off, hover)]
+    assert results == ["ok", "ok"] and record.result == "ok", (results, record)
+
+
+def along(drone: Drone, origin: tuple[float, float], course: tuple[float, float]) -> float:
+    """Metres travelled from ``origin`` along the unit vector ``course`` (field frame)."""
+    north, east = horizontal(drone.state)
+    return (north - origin[0]) * course[0] + (east - origin[1]) * course[1]
+
+
+async def brake_and_watch(flight: Flight, action: str, seconds: float = 10.0):
+    """Brake with ``action`` now; (record, metres on, metres back, brake commands sent),
+    along the course at the stop, watched for ``seconds`` of simulated time."""
+    drone, sim = flight.drone, flight.sim
+    assert drone.state.velocity_ned is not None
+    vn, ve, _ = drone.state.velocity_ned
+    course = (vn / math.hypot(vn, ve), ve / math.hypot(vn, ve))
+    origin, sent = horizontal(drone.state), drone.brake_commands
+    stop = Intent(action, "rest")
+    drone.request(stop)
+    furthest = back = 0.0
+    ends = sim.sim_time + seconds
+    while sim.sim_time < ends:
+        here = along(drone, origin, course)
+        furthest = max(furthest, here)
+        back = max(back, furthest - here)
+        await asyncio.sleep(0.02)
+    record = await until_recorded(drone, stop, 30)
+    return record, furthest, back, drone.brake_commands - sent
 
 
 async def test_stop_halts_a_summon_where_hold_alone_does_not(flight: Flight) -> None:
     """PX4 ignores Hold while in Hold, and a goto runs inside Hold (the simulator does the
-    same): the stop must brake with a reposition, confirmed in telemetry."""
+    same). The stop enters Hold afresh (an instant of Offboard first): one command, no
+    travel back. The old stop (a reposition to a rest point 1.2-1.6 m ahead) overshot
+    its aim on PX4 and flew back 2.9-3.5 m; the simulator now does the same to it."""
     drone, sim = flight.drone, flight.sim
     await airborne(drone)
     far = Intent("summon", "alice", target_ned=(-16.0, 0.0, -3.0))
     drone.request(far)
-    await until(lambda: speed(drone.state) > 2.0, 20, "moving fast")
-    # What the old adapter did: a plain Hold. The vehicle flies on.
+    await until(lambda: speed(drone.state) > 3.0, 20, "moving fast")
+    # What the first adapter did: a plain Hold. The vehicle flies on.
     sim.call(lambda: sim.vehicles[0].autopilot.hold())
-    await sim_sleep(sim, 1.0)
-    assert speed(drone.state) > 1.0
-    started = sim.sim_time
-    record = await do(drone, Intent("stop", "rest"))
+    await sim_sleep(sim, 0.5)
+    assert speed(drone.state) > 2.5
+    record, on, back, commands = await brake_and_watch(flight, "stop")
     assert record.result == "ok", record
-    assert speed(drone.state) < 0.3
-    # Braked, then held still for a second (4 simulated at 4x): docs/sim.md has the times.
-    assert sim.sim_time - started < 12.0
     assert next(c for c in drone.commands if c.intent is far).result == "superseded by stop"
-    position = drone.state.field_ned
-    await sim_sleep(sim, 6.0)  # and it stays where it stopped (creeping its last metre)
-    assert drone.state.field_ned is not None and position is not None
-    assert math.dist(drone.state.field_ned, position) < 2.0
-    assert math.dist(drone.state.field_ned, far.target_ned) > 4.0  # type: ignore[arg-type]
+    assert 1.0 < on < 7.0 and back <= 0.3, (on, back)  # PX4 SITL from 3.9 m/s: 5.5 m, 0.02 m
+    assert commands == 1  # no second command needed
+    assert speed(drone.state) < 0.3 and sim.vehicles[0].autopilot.mode.name == "HOLD"
+
+
+async def test_a_stop_two_seconds_into_a_summon_stops_while_still_accelerating(
+    flight: Flight,
+) -> None:
+    """Two seconds into a summon the vehicle is still speeding up (PX4: 1.3-1.6 m/s at the
+    stop, 2.3-2.7 one second after, 4.9-5.4 m travelled and 2-3 m back)."""
+    drone, sim = flight.drone, flight.sim
+    await airborne(drone)
+    drone.request(Intent("summon", "alice", target_ned=(16.0, 0.0, -3.0)))
+    await until(lambda: speed(drone.state) > 0.5, 20, "the summon under way")
+    await sim_sleep(sim, 2.0)
+    record, on, back, commands = await brake_and_watch(flight, "stop")
+    assert record.result == "ok" and commands == 1, record
+    assert on < 6.0 and back <= 0.3, (on, back)
+
+
+async def test_stop_and_hold_is_the_one_call_that_brakes(flight: Flight) -> None:
+    drone = flight.drone
+    await airborne(drone)
+    drone.request(Intent("summon", "alice", target_ned=(0.0, 12.0, -3.0)))
+    await until(lambda: speed(drone.state) > 2.0, 20, "moving fast")
+    record = await drone.stop_and_hold("SIGTERM", timeout=30)
+    assert record is not None and record.result == "ok" and record.intent.source == "SIGTERM"
     assert speed(drone.state) < 0.3
+    land = Intent("land", "rest")
+    drone.request(land)
+    refused = await drone.stop_and_hold("SIGTERM", timeout=5)  # a landing goes on
+    assert refused is not None and refused.result.startswith("superseded: a land is")
+
+
+async def test_a_vehicle_that_refuses_offboard_is_braked_by_repositions() -> None:
+    """No Offboard (here: the simulator's COM_OF_LOSS_T at 0, so no setpoint is ever recent
+    enough): the stop brakes to where PX4's trajectory can stop, then holds where the
+    vehicle turns. It still stops, with three commands, and comes back a little more
+    (PX4 SITL: 0.1-0.5 m)."""
+    port = free_udp_port()
+    settings = SimSettings(
+        base_port=port,
+        speed=FAST,
+        estimator_ready_s=0.5,
+        offboard_loss_timeout_s=0.0,
+    )
+    with running(settings) as sim:
+        async with Drone(f"udpin://0.0.0.0:{port}", DroneSettings(action_timeout_s=30)) as d:
+            assert await d.wait_connected(10)
+            await until(lambda: d.state.health_ok and d.state.home is not None, 10)
+            flight = Flight(Vehicle(port), d)
+            flight.vehicle.sim = sim
+            await airborne(d)
+            d.request(Intent("summon", "alice", target_ned=(16.0, 0.0, -3.0)))
+            await until(lambda: speed(d.state) > 3.0, 20, "moving fast")
+            record, on, back, commands = await brake_and_watch(flight, "stop")
+            assert record.result == "ok", record
+            # Still accelerating to its cruise speed: PX4 SITL went 7.0-8.3 m from 3.8-4 m/s.
+            assert on < 10.5 and back <= 0.6 and commands == 3, (on, back, commands)
+
+
+async def test_a_summon_that_would_come_to_rest_inside_the_safety_distance_brakes(
+    flight: Flight,
+) -> None:
+    """A vehicle that comes on faster than it can stop short of the user is braked (here
+    one predicted to run far past its trajectory: brake_lag_s 3 s)."""
+    drone = flight.drone
+    drone.settings = DroneSettings(action_timeout_s=30.0, brake_lag_s=3.0)
+    await airborne(drone)
+    summon = Intent("summon", "alice", target_ned=(8.0, 0.0, -3.0), user_ned=(10.5, 0.0, 0.0))
+    record = await do(drone, summon)
+    assert record.result.startswith("failed: braked: it would have come to rest"), record
+    assert speed(drone.state) < 0.3
+    north, east = horizontal(drone.state)
+    assert math.hypot(north - 10.5, east) > 2.0
 
 
 async def test_a_hover_halts_a_summon_too(flight: Flight) -> None:
