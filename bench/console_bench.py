@@ -88,7 +88,11 @@ async def _session(users: int, model, config) -> dict:
     ]
     with running(SimSettings(base_port=free_udp_port(), speed=1.0)) as sim:
         settings = ServiceSettings(
-            port=0, drone_url=sim.connection_urls[0], zenoh_listen=[endpoint], gesture_control=True
+            port=0,
+            drone_url=sim.connection_urls[0],
+            zenoh_listen=[endpoint],
+            gesture_control=True,
+            user_position_ned=(8.0, 0.0, 0.0),  # not beside the take-off (the safety distance)
         )
         async with serving(settings, model=model, config=config) as (service, url):
             await service.drone.wait_connected(30.0)

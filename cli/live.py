@@ -33,6 +33,7 @@ from collections.abc import Callable
 from tracker.track_cmd import add_tracking_options
 
 USER = "pilot"
+SIMULATED_USER_NED = (8.0, 0.0, 0.0)  # where the person stands from the simulated drone
 VIEW_HZ = 5.0  # annotated camera frames a second for the operator's console
 
 
@@ -102,13 +103,17 @@ async def _live(args: argparse.Namespace) -> int:
     token = secrets.token_urlsafe(16)
     endpoint = loopback_endpoint()
     with contextlib.ExitStack() as stack:
+        where: dict = {}
         if args.vehicle:
             vehicle = args.vehicle
         else:
             sim = stack.enter_context(running(SimSettings(base_port=free_udp_port())))
             vehicle = sim.connection_urls[0]
+            # The simulated drone takes off at home; the person stands 8 m north of it (a
+            # take-off beside the user is refused: docs/safety.md, the safety distance).
+            where = {"user_position_ned": SIMULATED_USER_NED}
         settings = ServiceSettings(
-            port=args.port, token=token, drone_url=vehicle, zenoh_listen=[endpoint]
+            port=args.port, token=token, drone_url=vehicle, zenoh_listen=[endpoint], **where
         )
         async with serving(settings) as (service, url):
             print(f"service: REST {url} (docs {url}/docs), vehicle {vehicle}")

@@ -12,11 +12,11 @@ monotonic clock would tick with it in real time.
 
 **The stand-in drone.** A real vehicle cannot fly hours of recordings, and a recording's
 mimes come in an order no flight would allow (a summon before any take-off). The stand-in is
-a drone always in the state the decided behaviour needs: on the ground (at home) for a
-take-off, in the air 8 m north of home at 3 m otherwise, so the gate's vehicle checks (in
-the air, geofence, height, distance from the user) never refuse. What is counted is exactly
-what the recogniser and the gate's decision path (control, one intent per run, gaps) let
-through; the vehicle checks are tested against the simulator (``tests/service``).
+a drone always in the state the decided behaviour needs: 8 m north of home (the user is
+at home), on the ground for a take-off, in the air at 3 m otherwise, so the gate's vehicle
+checks (in the air, geofence, height, distance from the user) never refuse. What is counted
+is exactly what the recogniser and the gate's decision path (control, one intent per run,
+gaps) let through; the vehicle checks are tested against the simulator (``tests/service``).
 
 Emissions are the intents the gate returns (one per acted run); the failsafe's hovers are
 kept apart (:attr:`ServiceRun.failsafes`): they answer lost tracking, not a gesture.
@@ -55,7 +55,7 @@ AIRBORNE = DroneState(
     health_ok=True,
 )
 GROUNDED = DroneState(
-    connected=True, position_ned=(0.0, 0.0, 0.0), field_ned=(0.0, 0.0, 0.0), health_ok=True
+    connected=True, position_ned=(8.0, 0.0, 0.0), field_ned=(8.0, 0.0, 0.0), health_ok=True
 )
 
 

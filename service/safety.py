@@ -21,9 +21,17 @@ geofence           the target (or the drone) is outside ``geofence_radius_m`` of
 user outside       summon towards a tracked user position outside the geofence (more
 geofence           likely a tracking or calibration error than a person that far away)
 height             circle while above ``max_height_m``
-too close to the   circle whose orbit would pass nearer the user than
-user               ``summon_stop_distance_m`` (e.g. a circle right after a summon)
+too close to the   take-off within ``safety_distance_m`` of the user (it would climb beside
+user               them: a first flight landed 1.75 m from the user on PX4), or a circle
+                   whose orbit, flown ``ORBIT_MARGIN_M`` wide, would pass nearer than that
 =================  ==========================================================================
+
+**The safety distance** (``safety_distance_m``, 2 m, horizontal): the drone is never to be
+nearer the user in any phase. A summon ends ``summon_stop_distance_m`` (3.5 m) from the
+user, 1.5 m short of it: PX4 slows into a goto so that a stop at any moment comes to rest
+before its aim (``service.braking``), and a vehicle holding there wanders 0.3-0.6 m (the
+issue-18 summon aimed at 2 m and came within 1.46-1.71 m). Take-off is refused next to the
+user; landing is vertical and from a summon starts 3.5 m away; an orbit keeps its margin.
 
 The gate has **no confidence threshold and no hold of its own**: the recogniser's stream
 (:class:`recogniser.voting.HanningVote`, configured by ``RecogniserConfig``) is the one
@@ -67,6 +75,8 @@ from .types import Action, DroneState, Failsafe, Intent, Refusal
 
 log = logging.getLogger(__name__)
 
+ORBIT_MARGIN_M = 0.5  # an orbit may be flown this much wider than asked (PX4: +0.5 on 5 m)
+
 ACTION_OF_BEHAVIOUR: dict[str, Action] = {
     TAKE_OFF: Action.TAKE_OFF,
     LAND: Action.LAND,
@@ -92,8 +102,12 @@ class SafetySettings:
         Highest take-off height; no circle above it; summons fly no higher.
     geofence_radius_m : float
         Horizontal distance from the field origin (service.frames) no target may exceed.
+    safety_distance_m : float
+        The closest the drone may come to the user (horizontally) in any phase: take-off is
+        refused nearer, an orbit may not pass nearer.
     summon_stop_distance_m : float
-        How far from the user a summoned drone stops, and the closest an orbit may pass.
+        How far from the user a summoned drone stops: at least the safety distance (the
+        margin is what PX4's approach and hold need: 1.5 m by default).
     takeoff_height_m, orbit_radius_m : float
         Take-off height and orbit radius of the intents.
     user_position_ned : tuple of float
@@ -109,7 +123,8 @@ class SafetySettings:
     stall_s: float = 1.0
     max_height_m: float = 10.0
     geofence_radius_m: float = 20.0
-    summon_stop_distance_m: float = 2.0
+    safety_distance_m: float = 2.0
+    summon_stop_distance_m: float = 3.5
     takeoff_height_m: float = 3.0
     orbit_radius_m: float = 2.0
     user_position_ned: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -121,10 +136,15 @@ class SafetySettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value}")
-        for name in ("summon_stop_distance_m",):
+        for name in ("safety_distance_m", "summon_stop_distance_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a number >= 0, got {value}")
+        if self.summon_stop_distance_m < self.safety_distance_m:
+            raise ValueError(
+                f"summon_stop_distance_m ({self.summon_stop_distance_m}) must be at least "
+                f"safety_distance_m ({self.safety_distance_m})"
+            )
         if self.orbit_radius_m >= self.geofence_radius_m:
             raise ValueError(
                 f"orbit_radius_m ({self.orbit_radius_m}) must be smaller than "
@@ -167,6 +187,8 @@ class SafetyGate:
         Hovers from :meth:`on_tick` by cause (``"stalled"``, ``"tracking lost"``).
     last_refusal : Refusal or None
         The latest refusal counted: why the :meth:`on_decision` that returned None refused.
+    last_refusal_words : str
+        The same in words, with the numbers behind it where there are some.
     """
 
     def __init__(self, settings: SafetySettings):
@@ -176,6 +198,7 @@ class SafetyGate:
         self.counters: dict[Refusal, int] = {}
         self.failsafes: dict[Failsafe, int] = {}
         self.last_refusal: Refusal | None = None
+        self.last_refusal_words = ""
         self._runs: dict[str, _Run] = {}
         self._last_reason: dict[str, Reason] = {}
         self._hovered = False  # the failsafe hover went out and the stream has not recovered
@@ -314,11 +337,20 @@ class SafetyGate:
     ) -> Intent | None:
         s = self.settings
         position = drone.field_ned if drone is not None else None  # the field frame
+        user_ned = s.user_position_ned if tracked is None else tracked
         if action == Action.TAKE_OFF:
             if drone is not None and drone.in_air:
                 return self._refuse(Refusal.ALREADY_IN_THE_AIR)
             if position is not None and math.hypot(*position[:2]) > s.geofence_radius_m:
                 return self._refuse(Refusal.GEOFENCE)
+            if position is not None:
+                gap = math.dist(position[:2], user_ned[:2])
+                if gap < s.safety_distance_m:  # it would climb beside them
+                    return self._refuse(
+                        Refusal.TOO_CLOSE_TO_THE_USER,
+                        f"take-off {gap:.1f} m from the user, nearer than the safety distance "
+                        f"({s.safety_distance_m:g} m): step back or move the drone",
+                    )
             height = min(s.takeoff_height_m, s.max_height_m)
             return Intent(Action.TAKE_OFF, user, reason, height_m=height)
         if action in (Action.LAND, Action.HOVER):
@@ -342,12 +374,16 @@ class SafetyGate:
             return self._refuse(Refusal.GEOFENCE)
         if -position[2] > s.max_height_m:
             return self._refuse(Refusal.HEIGHT)
-        # Take-off and land are vertical, summon's path ends summon_stop_distance_m short of
-        # the user on a line away from them; only an orbit can swing the drone closer.
-        user_ned = s.user_position_ned if tracked is None else tracked
-        clearance = math.dist(position[:2], user_ned[:2]) - s.orbit_radius_m
-        if clearance < s.summon_stop_distance_m:
-            return self._refuse(Refusal.TOO_CLOSE_TO_THE_USER)
+        # Take-off is refused beside the user, land is vertical, summon's path ends
+        # summon_stop_distance_m short of the user on a line away from them; only an orbit
+        # can swing the drone closer (PX4 flew 5 m orbits 4.9-5.5 m wide: ORBIT_MARGIN_M).
+        clearance = math.dist(position[:2], user_ned[:2]) - s.orbit_radius_m - ORBIT_MARGIN_M
+        if clearance < s.safety_distance_m:
+            return self._refuse(
+                Refusal.TOO_CLOSE_TO_THE_USER,
+                f"the orbit would pass {max(0.0, clearance):.1f} m from the user, nearer than "
+                f"the safety distance ({s.safety_distance_m:g} m)",
+            )
         return Intent(Action.CIRCLE, user, reason, radius_m=s.orbit_radius_m)
 
     def summon_target(
@@ -359,9 +395,9 @@ class SafetyGate:
         user (at ``user_ned``, default the configured position) on the drone's side, at the
         drone's height (at most ``max_height_m``), inside the geofence.
 
-        >>> gate = SafetyGate(SafetySettings(summon_stop_distance_m=2.0))
+        >>> gate = SafetyGate(SafetySettings())
         >>> gate.summon_target((10.0, 0.0, -3.0))
-        (2.0, 0.0, -3.0)
+        (3.5, 0.0, -3.0)
         """
         s = self.settings
         un, ue, _ = s.user_position_ned if user_ned is None else user_ned
@@ -383,14 +419,16 @@ class SafetyGate:
         down = max(drone_ned[2], -s.max_height_m)
         return (north, east, down)
 
-    def _refuse(self, reason: Refusal) -> Intent | None:
-        """Count a refusal; the None a gate returns."""
-        self._count(reason)
+    def _refuse(self, reason: Refusal, words: str = "") -> Intent | None:
+        """Count a refusal (``words``: why, for the console; default the reason); the None a
+        gate returns."""
+        self._count(reason, words)
         return None
 
-    def _count(self, reason: Refusal) -> None:
+    def _count(self, reason: Refusal, words: str = "") -> None:
         self.counters[reason] = self.counters.get(reason, 0) + 1
         self.last_refusal = reason
+        self.last_refusal_words = words or reason.value
 
 
 __all__ = ["ACTION_OF_BEHAVIOUR", "SafetyGate", "SafetySettings"]

@@ -98,7 +98,8 @@ class ServiceSettings(BaseSettings):
     stall_s: float = Field(1.0, gt=0)
     max_height_m: float = Field(10.0, gt=0)
     geofence_radius_m: float = Field(20.0, gt=0)
-    summon_stop_distance_m: float = Field(2.0, ge=0.5)
+    safety_distance_m: float = Field(2.0, gt=0)  # never nearer the user (docs/safety.md)
+    summon_stop_distance_m: float = Field(3.5, ge=0.5)  # at least safety_distance_m
     user_position_ned: tuple[float, float, float] = (0.0, 0.0, 0.0)
     # The field frame's origin (latitude, longitude, altitude AMSL); None: the first home
     # the vehicle reports (service.frames)
@@ -111,6 +112,11 @@ class ServiceSettings(BaseSettings):
 
     @model_validator(mode="after")
     def _nothing_open_without_credentials(self) -> ServiceSettings:
+        if self.summon_stop_distance_m < self.safety_distance_m:
+            raise ValueError(
+                f"summon_stop_distance_m ({self.summon_stop_distance_m}) must be at least "
+                f"safety_distance_m ({self.safety_distance_m})"
+            )
         if (self.zenoh_user is None) != (self.zenoh_password is None):
             raise ValueError("zenoh_user and zenoh_password go together")
         check_listen(self.zenoh_listen, self.zenoh_policy())

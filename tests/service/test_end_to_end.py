@@ -53,6 +53,7 @@ def test_a_mimed_take_off_flies_the_vehicle_and_the_gates_hold(tmp_path):
                 drone_url=sim.connection_urls[0],
                 zenoh_listen=[endpoint],
                 stall_s=1.0,
+                user_position_ned=(8.0, 0.0, 0.0),  # take-off is refused beside the user
             )
             async with serving(settings, model=model, config=config) as (service, url):
                 assert await service.drone.wait_connected(20.0)

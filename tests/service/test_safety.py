@@ -185,7 +185,7 @@ def test_stop_always_works_and_latches_gestures_off() -> None:
 
 
 def test_take_off_height_is_clamped_to_the_maximum() -> None:
-    g = gate(takeoff_height_m=15.0, max_height_m=10.0)
+    g = gate(takeoff_height_m=15.0, max_height_m=10.0, user_position_ned=(8.0, 0.0, 0.0))
     [(_, intent)] = hold(g, "take_off", drone=on_ground())
     assert intent.action == "take_off" and intent.height_m == 10.0
     g = gate()
@@ -217,7 +217,7 @@ def test_summon_target_is_clamped_into_the_fence_and_below_the_ceiling() -> None
     target = g.summon_target((10.0, 0.0, -12.0))
     assert target == pytest.approx((20.0, 0.0, -10.0))
     g = gate(user_position_ned=(0.0, 0.0, 0.0))
-    assert g.summon_target((0.0, 0.0, -3.0)) == pytest.approx((2.0, 0.0, -3.0))
+    assert g.summon_target((0.0, 0.0, -3.0)) == pytest.approx((3.5, 0.0, -3.0))
 
 
 def test_summon_flies_towards_the_tracked_user_when_the_tracker_says_where() -> None:
@@ -268,12 +268,35 @@ def test_no_orbit_swings_the_drone_closer_to_the_user_than_a_summon_stops() -> N
     assert hold(g, "circle", drone=flying(*summon.target_ned[:2]), start=5.0) == []  # type: ignore[index,misc]
     assert g.counters["too close to the user"] == 1
     hold(g, "no_gesture", start=8.0)
-    [(_, circle)] = hold(g, "circle", drone=flying(north=4.0), start=10.0)  # 4 - 2 = 2 m clear
+    # 4.5 m from the user, a 2 m orbit flown 0.5 m wide passes 2 m from them: allowed.
+    [(_, circle)] = hold(g, "circle", drone=flying(north=3.5), start=10.0)
     assert circle.action == "circle"
     hold(g, "no_gesture", start=13.0)
     far_from_config = flying(north=-8.0)  # 16 m from the configured user, 1 m from the tracked
     assert hold(g, "circle", drone=far_from_config, start=15.0, user_ned=(-7.0, 0.0, 0.0)) == []
     assert g.counters["too close to the user"] == 2
+
+
+def test_take_off_is_refused_within_the_safety_distance_of_the_user() -> None:
+    """PX4: a first flight landed 1.75 m from the user and the next take-off climbed there."""
+    g = gate(user_position_ned=(1.0, 1.0, 0.0))
+    assert feed(g, "take_off", 0.0, on_ground(north=2.0, east=1.5)) is None  # 1.1 m away
+    assert g.last_refusal_words.startswith("take-off 1.1 m from the user, nearer than the")
+    assert hold(g, "take_off", drone=on_ground(north=2.0, east=1.5), start=0.2) == []
+    assert g.counters["too close to the user"] == 1
+    hold(g, "no_gesture", start=2.0)
+    [(_, intent)] = hold(g, "take_off", drone=on_ground(north=3.2, east=1.0), start=4.0)
+    assert intent.action == "take_off"  # 2.2 m away
+    g = gate(user_position_ned=(10.0, 0.0, 0.0))  # configured far, tracked next to it
+    assert hold(g, "take_off", drone=on_ground(), user_ned=(0.5, 0.5, 0.0)) == []
+    assert g.counters["too close to the user"] == 1
+
+
+def test_a_summon_ends_short_of_the_safety_distance_by_a_braking_margin() -> None:
+    settings = SafetySettings()
+    assert (settings.safety_distance_m, settings.summon_stop_distance_m) == (2.0, 3.5)
+    with pytest.raises(ValueError, match="at least safety_distance_m"):
+        SafetySettings(summon_stop_distance_m=1.5)
 
 
 def test_land_and_hover_always_pass_the_state_gates() -> None:
