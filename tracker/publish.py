@@ -27,7 +27,9 @@ from contract.payload import encode_frame
 from recogniser.joints import JOINTS
 from recogniser.track import JointTrack
 
-GAP_S = 1.0  # recorded seconds without frames between consecutive tracks (a person pausing)
+GAP_S = 1.0  # recorded seconds between consecutive tracks (a person pausing, arms lowered)
+ARMS = tuple(j for j in JOINTS if j.split("_")[0] in ("elbow", "wrist", "hand"))
+"""The joints a pause between recordings leaves untracked (:func:`paced_frames`)."""
 DRAIN_S = 10.0  # at most this long for the service to read the last frames (5000 queued: 2.9 s)
 
 
@@ -57,24 +59,44 @@ def canonical_frames(track: JointTrack) -> np.ndarray:
 
 @dataclass(frozen=True)
 class PacedFrame:
-    """One frame to send: its stamp (tracker clock, s), positions and sequence number."""
+    """One frame to send: its stamp (tracker clock, s), positions and sequence number;
+    ``resting`` marks a frame of the pause between two recordings."""
 
     stamp: float
     positions: np.ndarray
     seq: int
+    resting: bool = False
 
 
 def paced_frames(tracks: Iterable[JointTrack], gap_s: float = GAP_S) -> Iterator[PacedFrame]:
     """The frames of ``tracks`` one after another, restamped to one increasing clock
-    starting at 0, with ``gap_s`` between tracks."""
+    starting at 0, with ``gap_s`` between tracks.
+
+    The pause is not silent: a camera tracker sends a frame for every frame it grabs, and a
+    stream that falls silent for the service's ``stall_s`` (1 s) hovers the drone (the
+    1.0 s pause between recordings did, 5-10 times a session). So the pause is filled at the
+    track's own frame rate with the person as the last frame left them, their arms not
+    tracked (:data:`ARMS`): a person lowering their arms between two mimes, whom the
+    recogniser reads as no gesture and the service as alive and tracked as before.
+    """
     base, seq = 0.0, 0
-    for track in tracks:
+    tracks = list(tracks)
+    for index, track in enumerate(tracks):
         frames = canonical_frames(track)
         offsets = track.times - track.times[0]
         for offset, positions in zip(offsets, frames, strict=True):
             yield PacedFrame(base + float(offset), positions, seq)
             seq += 1
-        base += float(offsets[-1]) + gap_s if len(offsets) else 0.0
+        if not len(offsets) or index == len(tracks) - 1:
+            continue  # nothing to pause for after the last one
+        end = base + float(offsets[-1])
+        period = float(np.median(np.diff(offsets))) if len(offsets) > 1 else gap_s
+        resting = frames[-1].copy()
+        resting[[JOINTS.index(j) for j in ARMS]] = np.nan
+        for k in range(1, int(gap_s / period + 1e-9) if period > 0 else 0):
+            yield PacedFrame(end + k * period, resting, seq, resting=True)
+            seq += 1
+        base = end + gap_s
 
 
 class Stamped(Protocol):

@@ -14,7 +14,7 @@ from recogniser.joints import JOINTS, VEHICLE
 from recogniser.synthetic_flights import synthetic_behaviours
 from recogniser.track import JointTrack
 from service.testing import loopback_endpoint, poll_until
-from tracker.publish import FramePacer, PacedFrame, canonical_frames, paced_frames
+from tracker.publish import ARMS, FramePacer, PacedFrame, canonical_frames, paced_frames
 from tracker.scripted_mime import scripted_session
 
 
@@ -46,9 +46,26 @@ def test_a_vehicle_flight_is_not_published_as_a_person() -> None:
 def test_consecutive_tracks_continue_one_increasing_clock() -> None:
     a, b = arm_track([5.0, 5.1, 5.3]), arm_track([100.0, 100.2])
     frames = list(paced_frames([a, b, a], gap_s=1.0))
-    stamps = [f.stamp for f in frames]
+    stamps = [f.stamp for f in frames if not f.resting]
     assert stamps == pytest.approx([0.0, 0.1, 0.3, 1.3, 1.5, 2.5, 2.6, 2.8])
-    assert [f.seq for f in frames] == list(range(8))
+    assert [f.seq for f in frames] == list(range(len(frames)))
+
+
+def test_the_pause_between_recordings_keeps_the_stream_alive_with_the_arms_lowered() -> None:
+    """The service hovers a drone whose pilot's stream is silent for stall_s (1 s): the
+    1.0 s pause between recordings did, 5-10 times a session on PX4."""
+    rng = np.random.default_rng(0)
+    a = JointTrack(np.arange(30) / 30.0, rng.normal(size=(30, len(JOINTS), 3)), JOINTS)
+    frames = list(paced_frames([a, a], gap_s=1.0))
+    stamps = np.array([f.stamp for f in frames])
+    assert np.diff(stamps).max() < 0.04  # never silent longer than a frame (30 frames/s)
+    resting = [f for f in frames if f.resting]
+    assert len(resting) == 29  # the second recording starts at the 30th frame time
+    arms = [JOINTS.index(j) for j in ARMS]
+    body = [i for i in range(len(JOINTS)) if i not in arms]
+    for f in resting:
+        assert np.isnan(f.positions[arms]).all()
+        np.testing.assert_array_equal(f.positions[body], frames[29].positions[body])
 
 
 class SimulatedClock:
@@ -112,7 +129,7 @@ def test_published_recordings_reach_the_service_and_are_recognised(model) -> Non
                 session, "carol", [track, track], 4.0, (5, 1, 0), wait_for_subscriber_s=10.0
             )
             assert poll_until(lambda: hub.metrics.frames_in >= sent)
-    assert sent == 2 * track.n_frames
+    assert sent == len(list(paced_frames([track] * 2)))  # the recordings and the pause
     assert hub.metrics.frames_dropped == 0 and hub.rejected_frames() == 0  # stamps increase
     assert [d.behaviour for d in hub.history("carol") if d.changed].count("take_off") == 2
     assert hub.user_position("carol") == (5.0, 1.0, 0.0)
@@ -146,7 +163,7 @@ def test_a_fast_replay_to_a_slow_service_loses_no_frames_when_the_session_closes
             sent = publish_tracks(session, "erin", [track] * 16, speed=0, wait_for_subscriber_s=5)
         # The publishing session is closed: what had not reached the service is lost.
         assert poll_until(lambda: hub.metrics.frames_in >= sent, 10.0), hub.metrics.frames_in
-    assert sent == 16 * track.n_frames and hub.metrics.frames_in == sent
+    assert sent == len(list(paced_frames([track] * 16))) and hub.metrics.frames_in == sent
 
 
 def _pantomime(*args: str) -> subprocess.CompletedProcess:
@@ -169,8 +186,9 @@ def test_pantomime_publish_replays_a_recording_folder(model, tmp_path) -> None:
             "--connect", endpoint,
         )  # fmt: skip
         assert done.returncode == 0, done.stderr
-        assert poll_until(lambda: hub.metrics.frames_in >= 2 * track.n_frames, 10.0)
-    assert f"sent {2 * track.n_frames} frames" in done.stdout
+        expected = len(list(paced_frames([track] * 2)))  # the recordings and the pause
+        assert poll_until(lambda: hub.metrics.frames_in >= expected, 10.0)
+    assert f"sent {expected} frames" in done.stdout
     assert hub.users() == ["dave"] and hub.metrics.frames_dropped == 0
 
 
