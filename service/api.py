@@ -127,6 +127,15 @@ async def require_token(
 
 Operator = Annotated[str, Depends(require_token)]
 
+
+async def _client(x_pantomime_client: Annotated[str | None, Header()] = None) -> str:
+    """Who pressed it, for the command log: ``"console"`` (the operator's page says so in a
+    header) or ``"rest"``. A label only: it grants nothing."""
+    return "console" if x_pantomime_client == "console" else "rest"
+
+
+Client = Annotated[str, Depends(_client)]
+
 read = APIRouter(tags=["read"])
 control = APIRouter(prefix="/control", tags=["control"], responses=_documented(401, 503))
 
@@ -285,16 +294,16 @@ async def gesture_control(body: GestureControl, service: ServiceDep, _: Operator
 
 
 @control.post("/stop")
-async def stop(service: ServiceDep) -> dict:
+async def stop(service: ServiceDep, client: Client) -> dict:
     """Stop (no token needed): gesture control off, the drone brakes and holds where it is;
     a land under way goes on (nothing cancels a land)."""
-    return asdict(service.stop("rest"))
+    return asdict(service.stop(client))
 
 
 @control.post("/land")
-async def land_now(service: ServiceDep, source: Operator) -> dict:
+async def land_now(service: ServiceDep, _: Operator, client: Client) -> dict:
     service.gate.enable(False)
-    intent = Intent(Action.LAND, source=source, reason="land now (REST)")
+    intent = Intent(Action.LAND, source=client, reason=f"land now ({client})")
     service.request(intent)
     return asdict(intent)
 

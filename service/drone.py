@@ -192,7 +192,8 @@ class Drone:
         self._running: _Request | None = None
         self._current: asyncio.Task | None = None
         self._closed = False
-        self.brake_commands = 0  # repositions sent by stops and hovers (two a stop, planned)
+        self.brake_commands = 0  # commands sent by stops and hovers to brake (one, normally)
+        self._orbit: Intent | None = None  # the circle done last, while nothing else ran
 
     # -- public API --------------------------------------------------------------------------
 
@@ -220,6 +221,19 @@ class Drone:
     def queue(self) -> list[Intent]:
         """Every intent waiting, the next first (at most ``intent_order.QUEUE_LENGTH``)."""
         return [request.intent for request in self._queue]
+
+    @property
+    def orbiting(self) -> Intent | None:
+        """The circle whose orbit the vehicle is flying now: its command is done once the
+        orbit begins, and the orbit goes on until another intent (PX4's Orbit shows as
+        POSCTL in MAVSDK, the console names it)."""
+        if (
+            self._orbit is not None
+            and self._running is None
+            and self._state.flight_mode == "POSCTL"
+        ):
+            return self._orbit
+        return None
 
     @property
     def commands(self) -> list[CommandRecord]:
@@ -345,7 +359,7 @@ class Drone:
         t0 = time.monotonic()
         request.requested = time.time()
         task = asyncio.create_task(self._execute(intent), name=f"drone-{intent.action}")
-        self._current, self._running = task, request
+        self._current, self._running, self._orbit = task, request, None
         try:
             await asyncio.wait({task})
         except asyncio.CancelledError:  # the adapter is closing
@@ -370,6 +384,8 @@ class Drone:
                 log.error("drone: %s raised", intent.action, exc_info=error)
                 result = f"failed: {type(error).__name__}: {error}"
         duration = time.monotonic() - t0
+        if intent.action == Action.CIRCLE and result == "ok":
+            self._orbit = intent
         self._record(request, result, duration)
         log.info("drone: %s from %s -> %s (%.2f s)", intent.action, intent.source, result, duration)
 

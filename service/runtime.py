@@ -52,7 +52,7 @@ from .hub import StreamHub
 from .library import train
 from .safety import SafetyGate, SafetySettings
 from .settings import ServiceSettings
-from .types import CommandRecord, Intent
+from .types import CommandRecord, Intent, Refusal
 from .zenoh_bridge import ZenohBridge
 
 TICK_S = 0.2  # how often stalled streams are checked
@@ -60,6 +60,18 @@ STATUS_HZ = 10.0  # status snapshots a second on the live stream (the console's 
 SKELETON_HZ = 10.0  # skeleton events a second per user (frames come at 30 a second)
 VIEW_HZ = 10.0  # annotated-frame notices a second per user, at most
 QUEUE_SIZE = 1000  # events a listener may lag behind before it loses the oldest
+VEHICLE_REFUSALS = frozenset(
+    {
+        Refusal.ALREADY_IN_THE_AIR,
+        Refusal.NOT_IN_THE_AIR,
+        Refusal.NO_POSITION,
+        Refusal.GEOFENCE,
+        Refusal.USER_OUTSIDE_GEOFENCE,
+        Refusal.HEIGHT,
+        Refusal.TOO_CLOSE_TO_THE_USER,
+    }
+)
+"""Refusals of a recognised behaviour the vehicle cannot do now, once per run: logged."""
 
 log = logging.getLogger(__name__)
 
@@ -83,6 +95,7 @@ class Service:
                 stall_s=settings.stall_s,
                 max_height_m=settings.max_height_m,
                 geofence_radius_m=settings.geofence_radius_m,
+                safety_distance_m=settings.safety_distance_m,
                 summon_stop_distance_m=settings.summon_stop_distance_m,
                 takeoff_height_m=settings.takeoff_height_m,
                 orbit_radius_m=settings.orbit_radius_m,
@@ -97,6 +110,7 @@ class Service:
                 DroneSettings(
                     takeoff_height_m=settings.takeoff_height_m,
                     orbit_radius_m=settings.orbit_radius_m,
+                    user_clearance_m=settings.safety_distance_m,
                     field_origin=settings.field_origin,
                 ),
                 on_command=self._command_done,
@@ -189,8 +203,13 @@ class Service:
                     "type": "refusal",
                     "user": user,
                     "refusal": refusal.value if refusal is not None else None,
+                    "why": self.gate.last_refusal_words,
+                    # A behaviour the drone could not do now (its run's one chance): the
+                    # console logs it beside the commands, as refused.
+                    "final": refusal in VEHICLE_REFUSALS,
                     "behaviour": decision.behaviour,
                     "time": decision.time,
+                    "wall_time": time.time(),
                 }
             )
         return intent
@@ -329,12 +348,16 @@ class Service:
         drone = self.drone
         running = drone.running if drone is not None else None
         waiting = drone.waiting if drone is not None else None
+        queue = drone.queue if drone is not None else []
+        orbiting = drone.orbiting if drone is not None else None
         return {
             "type": "status",
             "time": time.time(),
             "drone": asdict(drone.state) if drone is not None else None,
             "running": asdict(running) if running is not None else None,
             "waiting": asdict(waiting) if waiting is not None else None,
+            "queue": [asdict(intent) for intent in queue],
+            "orbiting": asdict(orbiting) if orbiting is not None else None,
             "control": {"gesture_control": self.gate.enabled, "controller": self.gate.controller},
             "streams": {user: self.hub.seconds_since_frame(user) for user in self.hub.users()},
             "refusals": {reason.value: n for reason, n in self.gate.counters.items()},
@@ -368,6 +391,7 @@ class Service:
                 "enter_threshold": self.hub.config.enter_threshold,
                 "orbit_radius_m": s.orbit_radius_m,
                 "summon_stop_distance_m": s.summon_stop_distance_m,
+                "safety_distance_m": s.safety_distance_m,
                 "stall_s": s.stall_s,
             },
             "rates_hz": {"status": STATUS_HZ, "skeleton": SKELETON_HZ, "view": VIEW_HZ},

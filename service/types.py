@@ -116,6 +116,8 @@ class DroneState:
     """Home latitude, longitude (degrees) and altitude AMSL (m)."""
     status_text: str = ""
     """The autopilot's last STATUSTEXT (e.g. why it denied a command)."""
+    status_text_time: float = 0.0
+    """When it came (wall time, :func:`time.time`; 0: never): the console drops old news."""
     field_ned: tuple[float, float, float] | None = None
     """Position north, east, down (m) from the field origin."""
     field_origin: tuple[float, float, float] | None = None

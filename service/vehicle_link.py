@@ -293,7 +293,7 @@ class VehicleLink:
             s.health_ok = value
 
         def status_text(t: Any) -> None:
-            s.status_text = t.text
+            s.status_text, s.status_text_time = t.text, time.time()
             self._status_since = time.monotonic()
 
         streams: list[tuple[AsyncIterator[Any], Callable[[Any], None]]] = [

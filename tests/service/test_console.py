@@ -134,7 +134,10 @@ def test_a_flight_from_the_console_mime_stop_and_land(model, tmp_path):
         with running(
             SimSettings(base_port=free_udp_port(), speed=FAST, estimator_ready_s=0.5)
         ) as sim:
-            settings = _settings(endpoint, drone_url=sim.connection_urls[0])
+            # The user 8 m north: a take-off beside them is refused (the safety distance).
+            settings = _settings(
+                endpoint, drone_url=sim.connection_urls[0], user_position_ned=(8.0, 0.0, 0.0)
+            )
             async with (
                 serving(settings, **model) as (service, url),
                 console(url, tmp_path) as (page, errors),
@@ -216,7 +219,7 @@ def test_a_flight_from_the_console_mime_stop_and_land(model, tmp_path):
                 await page.wait_for_selector("#d-armed >> text=disarmed")
                 await screenshot(page, "landed")
                 stops = [i for i in service.intents if i["action"] == "stop"]
-                assert len(stops) == 2 and all(i["source"] == "rest" for i in stops)
+                assert len(stops) == 2 and all(i["source"] == "console" for i in stops)
                 assert not errors, errors
         assert segments  # the mime was scripted
 
@@ -251,7 +254,7 @@ def test_control_without_the_token_is_refused_and_the_page_says_so(model, tmp_pa
             # STOP needs no token (the typed one is wrong): it is sent and the service stops.
             await page.click("#stop")
             await page.wait_for_selector("#notice[data-kind=stop]")
-            assert [i["action"] for i in service.intents] == ["stop"]
+            assert [(i["action"], i["source"]) for i in service.intents] == [("stop", "console")]
             # The right token: control is given.
             await page.fill("#token", TOKEN)
             await page.click("#take")
@@ -314,5 +317,75 @@ def test_the_page_reconnects_after_the_service_restarts(model, tmp_path):
                 person = _start_person(endpoint, "dave", track, speed=0.0)
                 await page.wait_for_selector("article[data-user=dave]")
                 await asyncio.get_running_loop().run_in_executor(None, person.join)
+
+    asyncio.run(scenario())
+
+
+def test_the_page_tells_the_truth_of_a_flight(model, tmp_path):
+    """What a PX4 flight showed wrong (issue 18): a circle refused "too close to the user"
+    only in the grey counter line while the card said "last recognised: circle" and the log
+    had no circle; "no command running" and POSCTL while the drone orbited; a status text
+    ("Takeoff detected") kept for the whole flight; "tracked (11/11 joints)" again once the
+    service forgot the stream; the console's STOP logged as "rest"."""
+    from service.types import Intent
+
+    endpoint = loopback_endpoint()
+    track, _ = scripted_session(("circle",), idle=(1.0, 1.2), random_state=1)
+
+    async def scenario():
+        with running(
+            SimSettings(
+                base_port=free_udp_port(), speed=FAST, estimator_ready_s=0.5, start_height=3.0
+            )
+        ) as sim:
+            # The user at home (the default), the drone above them: a circle is refused.
+            settings = _settings(endpoint, drone_url=sim.connection_urls[0], gesture_control=True)
+            async with (
+                serving(settings, **model) as (service, url),
+                console(url, tmp_path) as (page, errors),
+            ):
+                assert await service.drone.wait_connected(20.0)
+                await page.wait_for_selector("#d-link[data-state=ok]")
+                service.gate.take_control("erin")
+                person = _start_person(endpoint, "erin", track)
+                erin = "article[data-user=erin]"
+                await page.wait_for_selector(f"{erin} .last[data-kind=refused]", timeout=30_000)
+                card = await page.inner_text(f"{erin} .last")
+                assert card.startswith("circle") and "refused: the orbit would pass" in card, card
+                refused = page.locator("#commands td.result[data-kind=refused]")
+                assert "nearer than the safety distance (2 m)" in await refused.first.inner_text()
+                await screenshot(page, "refused-circle")
+                # The operator orbits it from the service (past the gate): ORBIT, running.
+                service.request(Intent("circle", "operator", reason="an orbit", radius_m=2.0))
+                await page.wait_for_selector("#d-mode[data-state=warn] >> text=ORBIT")
+                assert "circle (from operator): orbiting" in await page.inner_text("#d-activity")
+                sim.call(lambda: sim.vehicles[0].autopilot.say("Test notice"))
+                await page.wait_for_selector("#d-activity >> text=Test notice")
+                await screenshot(page, "orbiting")
+                # STOP from the page: logged as the console's, and it holds.
+                await page.click("#stop")
+                assert await poll_until_async(
+                    lambda: (
+                        service.drone.commands
+                        and service.drone.commands[-1].intent.action == "stop"
+                    ),
+                    20,
+                )
+                assert service.drone.commands[-1].intent.source == "console"
+                await asyncio.get_running_loop().run_in_executor(None, person.join)
+                # The last frame came; 10 s later the service forgets the stream. The page
+                # still says stalled, and the autopilot's 15 s old news is gone.
+                assert await poll_until_async(lambda: "erin" not in service.hub.users(), 20)
+                await page.wait_for_timeout(4_000)
+                pill = await page.inner_text(f"{erin} .tracking")
+                assert pill.startswith("stalled: no frame for 1"), pill
+                await page.wait_for_function(  # shown for 15 s (NEWS_S), then dropped
+                    "() => !document.querySelector('#d-activity').textContent"
+                    ".includes('Test notice')",
+                    timeout=20_000,
+                )
+                assert "ORBIT" not in await page.inner_text("#d-mode")
+                await screenshot(page, "forgotten")
+                assert not errors, errors
 
     asyncio.run(scenario())

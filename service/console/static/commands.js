@@ -1,7 +1,8 @@
 // The console's command log: one row per intent the service handed the drone, filled in
 // with what the drone adapter made of it (its CommandRecord: "ok", "failed: ...",
-// "superseded ...", "refused: ..."). Every intent gets exactly one record, so a record
-// answers the oldest unanswered row with the same action, source and reason.
+// "superseded ...", "refused: ..."), and one per behaviour the safety gate refused because
+// the drone could not do it now ("refused: <why>"). Every intent gets exactly one record,
+// so a record answers the oldest unanswered row with the same action, source and reason.
 
 const KEEP = 500; // rows kept
 const SHOWN = 60; // rows drawn, newest first
@@ -19,6 +20,14 @@ export class CommandLog {
 
   addIntent(intent) {
     this.rows.push({ intent, result: null });
+    if (this.rows.length > KEEP) this.rows.shift();
+  }
+
+  /** A behaviour recognised and refused by the safety gate (the drone cannot do it now):
+   * a row of its own, refused, with the reason in words. */
+  addRefusal(event) {
+    const intent = { action: event.behaviour, source: event.user, reason: "recognised", time: event.wall_time };
+    this.rows.push({ intent, result: `refused: ${event.why || event.refusal}` });
     if (this.rows.length > KEEP) this.rows.shift();
   }
 
@@ -44,6 +53,7 @@ export class CommandLog {
         && running.reason === row.intent.reason;
       let text = row.result ?? (pending ? "running…" : "requested");
       if (row.result === "ok" && row.duration !== undefined) text += ` (${row.duration.toFixed(1)} s)`;
+      if (pending && row.result === "ok" && running.action === "circle") text += ": orbiting…";
       const result = cell(text);
       result.className = "result";
       result.dataset.kind = row.result === null ? "pending" : row.result.split(/[: ]/)[0];

@@ -12,6 +12,7 @@ const PLOT_SPAN_S = 10;
 const TRAIL_S = 1.5; // the recogniser's window: the hand path it classifies
 const SILENCE_S = 5; // no event for this long (status comes 10 times a second): reconnect
 const PATH_POINTS = 5000;
+const NEWS_S = 15; // the autopilot's last status text is shown this long after it came
 
 const $ = (id) => document.getElementById(id);
 const clock = () => performance.now() / 1000;
@@ -95,6 +96,7 @@ const handlers = {
     while (user.history.length && now - user.history[0].t > PLOT_SPAN_S + 1) user.history.shift();
     if (event.changed && event.behaviour !== state.hello?.no_gesture) {
       user.lastRecognised = { behaviour: event.behaviour, at: now };
+      user.refused = null;
     }
     if (event.user_ned) user.position = event.user_ned;
     const card = user.card;
@@ -115,10 +117,19 @@ const handlers = {
   },
 
   refusal(event) {
-    const gate = userOf(event.user).card.querySelector(".gate");
+    const user = userOf(event.user);
+    const gate = user.card.querySelector(".gate");
+    // The rest of a refused run is "duplicate": keep saying why it was refused.
+    if (event.refusal === "duplicate" && user.refused?.behaviour === event.behaviour) return;
     const what = event.behaviour === state.hello?.no_gesture ? "" : ` (${label(event.behaviour)})`;
-    gate.textContent = `refused: ${event.refusal}${what}`;
+    gate.textContent = `refused: ${event.why || event.refusal}${what}`;
     gate.dataset.kind = "refused";
+    if (event.final) { // recognised, but the drone cannot do it now: say so where it shows
+      user.refused = { behaviour: event.behaviour, why: event.why || event.refusal };
+      showLastRecognised(user);
+      log.addRefusal(event);
+      renderLog();
+    }
   },
 
   intent(event) {
@@ -137,9 +148,9 @@ const handlers = {
   },
 
   status(event) {
-    const before = JSON.stringify([state.status?.running, state.status?.waiting]);
+    const before = JSON.stringify([state.status?.running, state.status?.orbiting]);
     state.status = event;
-    if (JSON.stringify([event.running, event.waiting]) !== before) renderLog();
+    if (JSON.stringify([event.running, event.orbiting]) !== before) renderLog();
     stats.lags.push(Date.now() / 1000 - event.time);
     if (stats.lags.length > 600) stats.lags.shift();
     const drone = event.drone;
@@ -212,7 +223,7 @@ function userOf(name) {
     return item;
   }));
   user = { name, card, names, history: [], trail: [], joints: null, decision: null,
-    lastRecognised: null, position: null, skeletonAt: 0 };
+    lastRecognised: null, refused: null, position: null, skeletonAt: 0 };
   state.users.set(name, user);
   const list = $("users");
   const after = [...list.children].find((c) => c.dataset.user > name);
@@ -231,7 +242,9 @@ function addUserChoice(name) {
 
 function showTracking(user) {
   const pill = user.card.querySelector(".tracking");
-  const age = state.status?.streams?.[user.name];
+  // The service forgets a stream 10 s after its last frame: from then on the page counts.
+  const age = state.status?.streams?.[user.name]
+    ?? (user.skeletonAt ? clock() - user.skeletonAt : undefined);
   const stall = state.hello?.settings.stall_s ?? 1;
   const joints = Object.values(user.joints ?? {});
   const seen = joints.filter(Boolean).length;
@@ -252,8 +265,12 @@ function showTracking(user) {
 
 function showLastRecognised(user) {
   const last = user.lastRecognised;
-  user.card.querySelector(".last").textContent =
-    last ? `${label(last.behaviour)}, ${(clock() - last.at).toFixed(0)} s ago` : "nothing yet";
+  const element = user.card.querySelector(".last");
+  let text = last ? `${label(last.behaviour)}, ${(clock() - last.at).toFixed(0)} s ago` : "nothing yet";
+  const refused = last && user.refused?.behaviour === last.behaviour;
+  if (refused) text += ` — refused: ${user.refused.why}`;
+  element.textContent = text;
+  element.dataset.kind = refused ? "refused" : "";
 }
 
 // -- the drone and control ----------------------------------------------------------------------
@@ -273,7 +290,10 @@ function showDrone(event) {
     return;
   }
   tile("d-link", d.connected ? "connected" : "lost", d.connected ? "ok" : "bad");
-  tile("d-mode", d.flight_mode);
+  const orbit = event.orbiting;
+  // PX4's Orbit has no MAVSDK flight mode of its own: MAVSDK reports it as POSCTL.
+  tile("d-mode", orbit ? "ORBIT" : d.flight_mode, orbit ? "warn" : "");
+  $("d-mode").title = orbit ? "PX4 Orbit (MAVSDK reports POSCTL)" : "";
   tile("d-armed", d.armed ? "armed" : "disarmed", d.armed ? "warn" : "");
   tile("d-air", d.in_air ? "flying" : "on the ground", d.in_air ? "warn" : "");
   const height = d.relative_altitude_m;
@@ -284,10 +304,13 @@ function showDrone(event) {
   tile("d-speed", v ? `${Math.hypot(v[0], v[1], v[2]).toFixed(1)} m/s` : "–");
   tile("d-position", d.field_ned ? `${d.field_ned[0].toFixed(1)}, ${d.field_ned[1].toFixed(1)} m` : "–");
   tile("d-health", d.health_ok ? "yes" : "no", d.health_ok ? "ok" : "warn");
-  const running = event.running, waiting = event.waiting;
-  let text = running ? `running: ${label(running.action)} (from ${running.source})` : "no command running";
-  if (waiting) text += `; next: ${label(waiting.action)} (from ${waiting.source})`;
-  if (d.status_text) text += ` · autopilot: “${d.status_text}”`;
+  const running = event.running, queue = event.queue ?? (event.waiting ? [event.waiting] : []);
+  let text = "no command running";
+  if (running) text = `running: ${label(running.action)} (from ${running.source})`;
+  else if (orbit) text = `running: circle (from ${orbit.source}): orbiting`;
+  if (queue.length) text += `; next: ${queue.map((i) => `${label(i.action)} (from ${i.source})`).join(", ")}`;
+  const news = d.status_text && Date.now() / 1000 - d.status_text_time < NEWS_S;
+  if (news) text += ` · autopilot: “${d.status_text}”`;
   $("d-activity").textContent = text;
 }
 
@@ -304,7 +327,7 @@ function showControl(control, refusals) {
 }
 
 function renderLog() {
-  log.render(state.status?.running);
+  log.render(state.status?.running ?? state.status?.orbiting);
 }
 
 // -- drawing and rates --------------------------------------------------------------------------

@@ -18,7 +18,7 @@ export function setupControl({ notice, userSelect, status }) {
   }
 
   async function post(path, what, body = null, { withToken = true } = {}) {
-    const headers = { "Content-Type": "application/json" };
+    const headers = { "Content-Type": "application/json", "X-Pantomime-Client": "console" };
     const secret = token.value.trim();
     if (withToken && secret) headers.Authorization = `Bearer ${secret}`;
     let reply;
