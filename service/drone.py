@@ -6,16 +6,18 @@ intents out. The MAVSDK plumbing (connection, telemetry, one call at a time) is
 :class:`service.vehicle_link.VehicleLink`. The model:
 
 * **One worker, an order by safety.** :meth:`Drone.request` never blocks. One intent runs at
-  a time and at most one waits; :mod:`service.intent_order` decides where a new one goes
-  (a land is never cancelled by a hover or a stop; a stop or a hover halts a summon at
-  once). A displaced or dropped intent is recorded ``"superseded..."``.
-* **Stopping works on PX4.** A hover or a stop brakes with a reposition to where the vehicle
-  will come to rest (PX4 ignores Hold while it already is in Hold, and a goto runs inside
-  Hold), confirmed in telemetry: done when the speed is under ``settled_speed_m_s``,
-  re-sent from the new position every ``stop_confirm_s`` until it is.
+  a time and a few wait; :mod:`service.intent_order` decides where a new one goes (a land
+  is never cancelled by a hover or a stop; a stop or a hover halts a summon at once; mimes
+  made during a long take-off wait in the order mimed). A displaced or dropped intent is
+  recorded ``"superseded..."``.
+* **The stop** (:meth:`Drone.stop_and_hold`, :meth:`Drone._brake`): Hold entered afresh,
+  so that PX4 brakes along its own trajectory from the vehicle's state and the velocity
+  integral that held the drag is let go (PX4 ignores Hold while in Hold, where a goto
+  runs): no travel back, one action, confirmed at a standstill in telemetry.
 * **Targets in the field frame.** A summon's target and the user's position are metres from
   the field origin (:mod:`service.frames`), converted to WGS84 with it; the summon is
-  refused if its straight path would pass nearer the user than ``user_clearance_m``.
+  refused if its straight path would pass nearer the user than ``user_clearance_m`` (the
+  safety distance), and braked if it would come to rest nearer (:meth:`predicted_rest`).
 * **Actions finish in telemetry, not at the acknowledgement.** ``take_off`` at the height,
   ``summon`` stopped near the target, ``land`` on the ground and disarmed, ``circle`` once
   the orbit shows, ``hover`` / ``stop`` at standstill.
@@ -486,10 +488,11 @@ class Drone:
         its own jerk-limited trajectory from the vehicle's state to where that can stop,
         and the instant of Offboard clears the velocity loop's integral, which otherwise
         carries a braking vehicle on past its stop point and then back. Measured on PX4
-        SITL against the other ways (``docs/safety.md``): from 3.9 m/s it stopped 5.5 m on
-        and came back 0.02 m; a reposition to the point it would reach stopped as short
-        and came back 0.5-1.2 m (a second reposition where it turned: 0.2-0.5 m); Hold
-        alone does nothing to a goto (a goto runs inside Hold).
+        SITL against the other ways (``docs/safety.md``, ``python -m bench.brake_bench``):
+        it stopped as short as any, without coming back; a reposition to the point the
+        vehicle would reach came back 0.5-1.3 m from 3-4 m/s; Hold alone does nothing to a
+        goto (a goto runs inside Hold). Always sent, whatever the speed: it also ends a
+        climb or a slow orbit.
 
         If the vehicle refuses Offboard, it brakes by repositions: to the point where its
         trajectory stops within its limits (:meth:`_brake_by_reposition`), then where it
@@ -497,23 +500,31 @@ class Drone:
         within ``stop_confirm_s``, a reposition to where it is then (counted in
         :attr:`brake_commands`, as every command of a brake).
         """
-        if not self._state.in_air:
-            return  # on the ground nothing moves
         if self._state.flight_mode == "LAND":
             return  # landing is already the safest way to stop
+        if not self._state.in_air:
+            # On the ground, or a take-off starting (telemetry lags it: MAVSDK sees arming
+            # and the mode with the 1 Hz heartbeat): a plain Hold ends a take-off and does
+            # nothing on the ground. Never Offboard there: its hover thrust would lift.
+            self.brake_commands += 1
+            await self._call("hold", lambda a: a.hold())
+            return
         if self._link.global_position is None:
             raise _Failed("the vehicle has not reported its position yet")
         bound, settled = self.settings.stop_confirm_s, self.settings.settled_speed_m_s
-        course = self._course()
-        if course is not None:
-            try:
-                self.brake_commands += 1
-                await self._link.hold_afresh(OFFBOARD_INSTANT_S)
-            except LinkError as error:
-                if not self._state.connected:
-                    raise _Failed(str(error)) from None
-                log.warning("drone: %s; braking by reposition instead", error)
+        course = self._course()  # before anything changes it
+        try:  # always a command: a climb (take-off) or a slow orbit is stopped too
+            self.brake_commands += 1
+            await self._link.hold_afresh(OFFBOARD_INSTANT_S)
+        except LinkError as error:
+            if not self._state.connected:
+                raise _Failed(str(error)) from None
+            log.warning("drone: %s; braking by reposition instead", error)
+            if course is not None:
                 await self._brake_by_reposition(*course)
+            else:
+                self.brake_commands += 1
+                await self._reposition(self._link.global_position)  # type: ignore[arg-type]
         attempt = 0
         while True:
             try:

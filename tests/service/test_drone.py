@@ -261,6 +261,23 @@ async def test_a_stop_two_seconds_into_a_summon_stops_while_still_accelerating(
     assert on < 6.0 and back <= 0.3, (on, back)
 
 
+async def test_a_stop_during_a_take_off_stops_the_climb(flight: Flight) -> None:
+    drone, sim = flight.drone, flight.sim
+    climb = Intent("take_off", "alice", height_m=6.0)
+    drone.request(climb)
+    await until(lambda: (drone.state.relative_altitude_m or 0.0) > 1.5, 30, "climbing")
+    record = await do(drone, Intent("stop", "rest"))
+    assert record.result == "ok", record
+    assert next(c for c in drone.commands if c.intent is climb).result == "superseded by stop"
+    height = drone.state.relative_altitude_m
+    await sim_sleep(sim, 4.0)
+    assert height is not None and drone.state.relative_altitude_m is not None
+    assert (
+        drone.state.relative_altitude_m < 4.0
+        and abs(drone.state.relative_altitude_m - height) < 1.0
+    )
+
+
 async def test_stop_and_hold_is_the_one_call_that_brakes(flight: Flight) -> None:
     drone = flight.drone
     await airborne(drone)
