@@ -4,7 +4,13 @@
 from __future__ import annotations
 
 import argparse
+import json
 from collections.abc import Callable
+from pathlib import Path
+
+PX4_SITL = Path(__file__).with_name("px4_sitl.json")
+"""Rows measured by hand on PX4 SITL (it cannot run in CI), each with its command and date:
+the benchmarks that fly append them beside their simulator rows."""
 
 
 def table(rows: list[dict]) -> str:
@@ -21,3 +27,10 @@ def script(measure: Callable[..., list[dict]], description: str | None) -> int:
     args = parser.parse_args()
     print(table(measure(quick=args.quick)), flush=True)
     return 0
+
+
+def px4_sitl_rows(section: str) -> list[dict]:
+    """The recorded PX4 SITL rows of ``section`` (``[]`` if none are recorded)."""
+    if not PX4_SITL.exists():
+        return []
+    return list(json.loads(PX4_SITL.read_text()).get(section, []))

@@ -23,6 +23,8 @@ MODULES = (
     "service_bench",
     "tracker_bench",
     "tracker_pose_bench",
+    "stall_bench",
+    "brake_bench",
     "flight_bench",
     "console_bench",
     "people_bench",

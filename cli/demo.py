@@ -12,7 +12,8 @@
    of the flight path with the decisions marked.
 
 The exit code is 0 only if the drone did what was mimed: every mime's command was issued in
-order and succeeded, it climbed, it came towards the user on summon, and it landed.
+order and succeeded, it climbed, it came towards the user on summon, it never came within
+the safety distance of the user (2 m), and it landed.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import argparse
 import asyncio
 import contextlib
 import json
+import math
 import secrets
 import threading
 import time
@@ -40,16 +42,16 @@ USER = "demo"
 # with home as the user's position, so a summon that reaches the user proves the tracked
 # position was used.
 USER_POSITION_NED = (8.0, 0.0, 0.0)
-SUMMON_REACHED_M = 3.0  # the service stops 2 m short of the user; allow 1 m for the flight
+SUMMON_REACHED_M = 4.5  # the service stops 3.5 m short of the user; allow 1 m for the flight
+SAFETY_DISTANCE_M = 2.0  # the drone is never to come nearer the user (docs/safety.md)
+DEFAULT_MIMES = ("take_off", "hover", "circle", "summon", "land")
 PAUSE_S = (6.0, 8.0)  # rest between mimes (s)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=1, help="seed of the scripted person")
     parser.add_argument("--library", default=SYNTHETIC)
-    parser.add_argument(
-        "--mimes", default="take_off,hover,circle,summon,land", help="comma-separated mimes"
-    )
+    parser.add_argument("--mimes", default=",".join(DEFAULT_MIMES), help="comma-separated mimes")
     parser.add_argument("--out", default="out/demo", help="folder for the flight plot")
     parser.add_argument(
         "--vehicle",
@@ -92,10 +94,61 @@ def run(args: argparse.Namespace) -> int:
     if unknown:
         print(f"pantomime demo: unknown mime(s) {unknown}; choose from {', '.join(BEHAVIOURS)}")
         return 2
-    return asyncio.run(_demo(mimes, args))
+    session = asyncio.run(_session(mimes, args.vehicle, args.seed, args.library))
+    if session.failure:
+        print(f"demo FAILED: {session.failure}")
+        return 1
+    path = _plot(session.log, session.segments, Path(args.out))
+    ok = _summary(session)
+    print(f"\nflight plot: {path}")
+    print("demo passed" if ok else "demo FAILED")
+    return 0 if ok else 1
 
 
-async def _demo(mimes: tuple[str, ...], args: argparse.Namespace) -> int:
+@dataclass
+class Session:
+    """A scripted person's session through the whole product, and what became of it."""
+
+    mimes: tuple[str, ...]
+    segments: list[MimeSegment] = field(default_factory=list)
+    log: DemoLog = field(default_factory=DemoLog)
+    commands: list = field(default_factory=list)  # the person's CommandRecords, in order
+    landed: bool = False
+    metrics: dict = field(default_factory=dict)
+    failure: str = ""
+
+    @property
+    def commanded(self) -> int:
+        """Mimes commanded in the order mimed (not counting stops), each done ``"ok"``."""
+        actions = [a for _, a in self.log.intents if a != "stop"]
+        count = 0
+        for mime, action, record in zip(self.mimes, actions, self.commands, strict=False):
+            if mime != action or record.result != "ok":
+                break
+            count += 1
+        return count
+
+    @property
+    def closest_m(self) -> float:
+        """The least horizontal distance from the drone to the user over the session."""
+        user = USER_POSITION_NED
+        gaps = [math.hypot(n - user[0], e - user[1]) for _, n, e, _ in self.log.track]
+        return min(gaps, default=math.inf)
+
+    @property
+    def take_off_s(self) -> float:
+        """Seconds from the take-off command until the drone held its height."""
+        record = next((r for r in self.commands if r.intent.action == "take_off"), None)
+        return record.duration_s if record is not None else math.nan
+
+
+def fly_session(vehicle: str | None = None, seed: int = 1, library: str = SYNTHETIC) -> Session:
+    """The demo's session (take-off, hover, circle, summon, land) on ``vehicle`` (default:
+    the built-in simulator), without the plot: for the flight benchmark."""
+    return asyncio.run(_session(DEFAULT_MIMES, vehicle, seed, library))
+
+
+async def _session(mimes: tuple[str, ...], vehicle: str | None, seed: int, library: str) -> Session:
     import httpx
 
     from service.main import serving
@@ -103,20 +156,18 @@ async def _demo(mimes: tuple[str, ...], args: argparse.Namespace) -> int:
     from sim import SimSettings, running
     from sim.testing import free_udp_port
 
-    model, config = train(args.library)
+    model, config = train(library)
     # The person waits for the drone between mimes, as someone watching it would: PX4 takes
     # 7-12 s to take off and 8-10 s to fly a summon (docs/sim.md).
-    track, segments = scripted_session(mimes, idle=PAUSE_S, random_state=args.seed)
+    track, segments = scripted_session(mimes, idle=PAUSE_S, random_state=seed)
+    session = Session(mimes, segments)
     token = secrets.token_urlsafe(16)
     endpoint = loopback_endpoint()
-    log = DemoLog()
-    print(f"recogniser: trained on the {args.library} library ({', '.join(model.classes)})")
+    print(f"recogniser: trained on the {library} library ({', '.join(model.classes)})")
     with contextlib.ExitStack() as stack:
-        if args.vehicle:
-            vehicle = args.vehicle
-        else:
+        if not vehicle:
             sim = stack.enter_context(
-                running(SimSettings(base_port=free_udp_port(), speed=1.0, seed=args.seed))
+                running(SimSettings(base_port=free_udp_port(), speed=1.0, seed=seed))
             )
             vehicle = sim.connection_urls[0]
         settings = ServiceSettings(
@@ -131,11 +182,11 @@ async def _demo(mimes: tuple[str, ...], args: argparse.Namespace) -> int:
             print(f"watch it in the operator's console: {url}/console/")
             assert service.drone is not None
             if not await service.drone.wait_connected(30.0):
-                print(f"demo FAILED: no vehicle connected on {vehicle}")
-                return 1
+                session.failure = f"no vehicle connected on {vehicle}"
+                return session
             if not await _wait_ready(service.drone, 30.0):
-                print("demo FAILED: the vehicle never became ready to arm")
-                return 1
+                session.failure = "the vehicle never became ready to arm"
+                return session
             async with httpx.AsyncClient(base_url=url) as client:
                 reply = await client.post(
                     "/control/take",
@@ -151,13 +202,11 @@ async def _demo(mimes: tuple[str, ...], args: argparse.Namespace) -> int:
             )
             publisher.start()
             await asyncio.get_running_loop().run_in_executor(None, started.wait, 10.0)
-            await _follow(service, events, publisher, t0[0], log)
-            landed = await _wait_landed(service, t0[0], log, timeout=40.0)
-    path = _plot(log, segments, Path(args.out))
-    ok = _summary(mimes, segments, log, service, landed)
-    print(f"\nflight plot: {path}")
-    print("demo passed" if ok else "demo FAILED")
-    return 0 if ok else 1
+            await _follow(service, events, publisher, t0[0], session.log)
+            session.landed = await _wait_landed(service, t0[0], session.log, timeout=40.0)
+            session.commands = [c for c in service.drone.commands if c.intent.source == USER]
+            session.metrics = service.metrics()
+    return session
 
 
 async def _follow(service, events: asyncio.Queue, publisher: threading.Thread, t0, log) -> None:
@@ -215,10 +264,10 @@ async def _wait_landed(service, t0: float, log: DemoLog, timeout: float) -> bool
     return False
 
 
-def _summary(mimes, segments: list[MimeSegment], log: DemoLog, service, landed: bool) -> bool:
+def _summary(session: Session) -> bool:
+    mimes, segments, log, landed = session.mimes, session.segments, session.log, session.landed
     print("\nsummary")
-    commands = service.drone.commands if service.drone is not None else []
-    results = [c for c in commands if c.intent.source == USER]
+    results = session.commands
     ok = [a for _, a in log.intents if a != "stop"] == list(mimes)
     for index, segment in enumerate(segments):
         intent = log.intents[index] if index < len(log.intents) else None
@@ -239,10 +288,17 @@ def _summary(mimes, segments: list[MimeSegment], log: DemoLog, service, landed: 
         ok &= climbed
     if "summon" in mimes:
         ok &= _came_closer(log, segments)
+    closest = session.closest_m
+    safe = closest >= SAFETY_DISTANCE_M
+    print(
+        f"  closest approach to the user: {closest:.2f} m "
+        f"({'outside' if safe else 'INSIDE'} the {SAFETY_DISTANCE_M:g} m safety distance)"
+    )
+    ok &= safe
     if "land" in mimes:
         print(f"  landed and disarmed: {'yes' if landed else 'NO'}")
         ok &= landed
-    print(f"  service metrics: {json.dumps(service.metrics()['decision_to_intent_ms'])}")
+    print(f"  service metrics: {json.dumps(session.metrics['decision_to_intent_ms'])}")
     return bool(ok)
 
 
