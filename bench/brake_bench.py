@@ -189,7 +189,9 @@ async def brake(vehicle: Vehicle, way: str, limits: BrakingLimits) -> int:
         )
         await v.direct.send_message(message)
         await v.command("COMMAND_LONG", 176, [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-        await asyncio.sleep(0.1)
+        for _ in range(3):  # as VehicleLink.hold_afresh: again once in Offboard
+            await v.direct.send_message(message)
+            await asyncio.sleep(0.1 / 3)
         await v.action.hold()
         return 2
     raise ValueError(f"unknown way {way!r}")

@@ -122,8 +122,12 @@ async def _brake_at(drone: Drone, action: str, speed: float, north: float) -> di
     """Summon ``north`` metres and ``action`` (stop or hover) as it passes ``speed``."""
     here = drone.state.field_ned
     assert here is not None
-    drone.request(Intent("summon", "bench", target_ned=(here[0] + north, here[1], here[2])))
-    await _until(lambda: _speed(drone) >= speed, 60)
+    summon = Intent("summon", "bench", target_ned=(here[0] + north, here[1], here[2]))
+    drone.request(summon)
+    try:
+        await _until(lambda: _speed(drone) >= speed, 60)
+    except TimeoutError:
+        raise TimeoutError(f"never {speed} m/s: {drone.commands[-3:]}") from None
     at, origin, sent = _speed(drone), _here(drone), drone.brake_commands
     vn, ve, _ = drone.state.velocity_ned  # type: ignore[misc]
     course = (vn / math.hypot(vn, ve), ve / math.hypot(vn, ve))
@@ -175,7 +179,7 @@ async def fly(url: str) -> dict[str, float]:
         started = time.monotonic()
         await _do(drone, Intent("take_off", "bench", height_m=3.0))
         numbers["take_off"] = time.monotonic() - started
-        north = 20.0
+        north = 30.0  # PX4 reaches 3.9 m/s on 16 m
         for speed in STOP_SPEEDS:
             for key, value in (await _brake_at(drone, "stop", speed, north)).items():
                 numbers[f"stop{speed:g}_{key}"] = value

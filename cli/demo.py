@@ -204,7 +204,15 @@ async def _session(mimes: tuple[str, ...], vehicle: str | None, seed: int, libra
             await asyncio.get_running_loop().run_in_executor(None, started.wait, 10.0)
             await _follow(service, events, publisher, t0[0], session.log)
             session.landed = await _wait_landed(service, t0[0], session.log, timeout=40.0)
-            session.commands = [c for c in service.drone.commands if c.intent.source == USER]
+            asked = sum(1 for _, action in session.log.intents if action != "stop")
+
+            def answered() -> list:
+                return [c for c in service.drone.commands if c.intent.source == USER]
+
+            deadline = time.monotonic() + 10.0  # the last record comes just after touchdown
+            while len(answered()) < asked and time.monotonic() < deadline:
+                await asyncio.sleep(0.1)
+            session.commands = answered()
             session.metrics = service.metrics()
     return session
 

@@ -39,6 +39,7 @@ log = logging.getLogger(__name__)
 PARAMETERS = ("MPC_ACC_HOR", "MPC_JERK_AUTO")
 """The autopilot's parameters read at connect (the brake's limits, :mod:`service.braking`)."""
 ACCELERATION_WINDOW_S = 0.3  # the acceleration is the velocity's slope over this long
+OFFBOARD_RESENDS = 3  # hold_afresh's setpoint, again, over its instant of Offboard
 
 
 class LinkError(Exception):
@@ -184,11 +185,13 @@ class VehicleLink:
         PX4 (and the simulator) ignore a switch to Hold while in Hold, where a goto runs;
         entered from another mode, Hold brakes to the point its trajectory can stop at,
         starting from the vehicle's own state. The other mode is Offboard, for ``dwell_s``:
-        one setpoint asking for no acceleration at all (no position, no velocity), then
-        Offboard, then Hold. An acceleration setpoint also clears the velocity loop's
-        integral, which otherwise carries a braking vehicle on past its stop and back.
-        One setpoint only, not a stream: if nothing follows it (this process hangs), the
-        autopilot's own offboard-loss failsafe ends Offboard within COM_OF_LOSS_T.
+        a setpoint asking for no acceleration at all (no position, no velocity), Offboard,
+        the setpoint again :data:`OFFBOARD_RESENDS` times over ``dwell_s``, then Hold. An
+        acceleration setpoint also clears the velocity loop's integral, which otherwise
+        carries a braking vehicle on past its stop and back (sent only before the switch,
+        it is overwritten by Hold's flight task and nothing is cleared: measured, 1 m back
+        from 3.8 m/s). A few setpoints, not a stream: if nothing follows them (this process
+        hangs), the autopilot's offboard-loss failsafe ends Offboard within COM_OF_LOSS_T.
 
         Raises
         ------
@@ -214,15 +217,20 @@ class VehicleLink:
         def message(name: str, fields: dict) -> Any:
             return m.MavlinkMessage(name, 0, 0, self._system_id, 1, json.dumps(fields))
 
-        async def to_offboard(direct: Any) -> None:
-            await direct.send_message(message("SET_POSITION_TARGET_LOCAL_NED", setpoint))
+        async def offboard_instant(direct: Any) -> None:
+            target = message("SET_POSITION_TARGET_LOCAL_NED", setpoint)
+            await direct.send_message(target)  # Offboard is entered only with a setpoint
             ack = await direct.send_command(message("COMMAND_LONG", offboard))
             result = json.loads(ack.fields_json).get("result") if ack.fields_json else None
             if result != 0:
                 raise m.MavsdkError(f"Offboard refused (MAV_RESULT {result})")
+            # Again once in Offboard: until Hold's flight task stops, it overwrote the first
+            # one, and the old goto trajectory would be flown on with its integral kept.
+            for _ in range(OFFBOARD_RESENDS):
+                await direct.send_message(target)
+                await asyncio.sleep(dwell_s / OFFBOARD_RESENDS)
 
-        await self.call("offboard", to_offboard, plugin=self._direct)
-        await asyncio.sleep(dwell_s)
+        await self.call("offboard", offboard_instant, plugin=self._direct)
         await self.call("hold", lambda action: action.hold())
 
     async def wait_until(
