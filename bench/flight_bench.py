@@ -4,11 +4,14 @@ One flight through :class:`service.drone.Drone` exactly as the service flies it,
 whole service with a scripted person (the mime session):
 
 * take off to 3 m;
+* a vehicle holding with no command, watched as a stop is (its wander: PX4 SITL's reported
+  position wanders 0.3-1.2 m over 12 s while it holds, the scale of any back-travel after
+  rest);
 * **stops at 1, 2, 3 and 4 m/s**: a summon, and a stop the moment the vehicle passes the
   speed (still accelerating, as a stop during a summon usually is): the distance it goes on,
-  how far it comes back (the furthest point minus the nearest after it, until 8 s after it
-  is at rest), the time until it is slower than 0.3 m/s for good, the commands the brake
-  sent; then a hover the same way at 3 m/s;
+  how far it comes back while braking (the furthest point minus the nearest after it, until
+  it is at rest) and including 8 s of holding after that, the time until it is slower than
+  0.3 m/s for good, the commands the brake sent; then a hover the same way at 3 m/s;
 * a summon towards a user 8 m away (aimed 3.5 m short, as the safety gate aims it): time,
   and the closest the vehicle came to the user until 5 s after it arrived;
 * land until disarmed (how far it drifted on the way down), a second flight from the
@@ -51,7 +54,9 @@ SUMMON_SHORT_M = 3.5  # the safety gate aims a summon this short of the user
 
 class Excursion:
     """A braking vehicle along its course at the brake: how far it goes on, how far it comes
-    back (the furthest point minus the nearest after it), and when it is at rest.
+    back (the furthest point minus the nearest after it: :attr:`back_braking` until it is at
+    rest, the reversal of a brake; :attr:`back` until the watch ends, with the hold's wander),
+    and when it is at rest.
 
     At rest: moving less than :data:`SETTLED` over the last :data:`SPEED_WINDOW_S`, judged
     from positions (the velocity PX4 SITL reports in a steady hover wanders 0.2-0.3 m/s),
@@ -61,7 +66,7 @@ class Excursion:
 
     def __init__(self, origin: tuple[float, float], course: tuple[float, float], started: float):
         self.origin, self.course, self.started = origin, course, started
-        self.furthest = self.back = 0.0
+        self.furthest = self.back = self.back_braking = 0.0
         self.samples: list[tuple[float, float, float]] = []  # t, north, east
         self.rest = math.nan
         self._slow_since: float | None = None
@@ -71,6 +76,8 @@ class Excursion:
         along = (north - self.origin[0]) * self.course[0] + (east - self.origin[1]) * self.course[1]
         self.furthest = max(self.furthest, along)
         self.back = max(self.back, self.furthest - along)
+        if math.isnan(self.rest):
+            self.back_braking = self.back
         self.samples.append((now, north, east))
         old = next(s for s in self.samples if now - s[0] <= SPEED_WINDOW_S)
         moving = math.hypot(north - old[1], east - old[2]) / SPEED_WINDOW_S
@@ -143,9 +150,20 @@ async def _brake_at(drone: Drone, action: str, speed: float, north: float) -> di
         "speed": at,
         "on": watch.furthest,
         "back": watch.back,
+        "back_braking": watch.back_braking,
         "rest": watch.rest,
         "commands": float(drone.brake_commands - sent),
     }
+
+
+async def _holding_wander(drone: Drone) -> float:
+    """The back-travel of a vehicle holding with no command, watched as a stop is, along
+    the stops' line (north and south; the larger): the baseline of their back-travel."""
+    here, started = _here(drone), time.monotonic()
+    watches = [Excursion(here, course, started) for course in ((1.0, 0.0), (-1.0, 0.0))]
+    while not all([w.update(*_here(drone), time.monotonic()) for w in watches]):
+        await asyncio.sleep(0.02)
+    return max(w.back for w in watches)
 
 
 class Closest:
@@ -179,6 +197,7 @@ async def fly(url: str) -> dict[str, float]:
         started = time.monotonic()
         await _do(drone, Intent("take_off", "bench", height_m=3.0))
         numbers["take_off"] = time.monotonic() - started
+        numbers["holding_back"] = await _holding_wander(drone)
         north = 30.0  # PX4 reaches 3.9 m/s on 16 m
         for speed in STOP_SPEEDS:
             for key, value in (await _brake_at(drone, "stop", speed, north)).items():
@@ -227,19 +246,24 @@ def _rows(numbers: dict[str, float], vehicle: str, command: str) -> list[dict]:
             "command": command,
         }
 
-    rows = [row("take-off to 3 m (until holding at the height)", "take_off", "s")]
+    rows = [
+        row("take-off to 3 m (until holding at the height)", "take_off", "s"),
+        row("holding, no command: back-travel as a stop's (its wander)", "holding_back", "m", 2),
+    ]
     for speed in STOP_SPEEDS:
         k = f"stop{speed:g}"
         at = f"stop at {speed:g} m/s (passing it, {numbers[f'{k}_speed']:.1f} m/s)"
         rows += [
             row(f"{at}: distance on", f"{k}_on", "m", 2),
-            row(f"{at}: back-travel", f"{k}_back", "m", 2),
+            row(f"{at}: back-travel while braking (until at rest)", f"{k}_back_braking", "m", 2),
+            row(f"{at}: back-travel until 8 s after rest (with the wander)", f"{k}_back", "m", 2),
             row(f"{at}: time to < 0.3 m/s", f"{k}_rest", "s"),
             row(f"{at}: brake actions sent (1: no second one)", f"{k}_commands", "", 0),
         ]
     rows += [
         row("hover at 3 m/s: distance on", "hover_on", "m", 2),
-        row("hover at 3 m/s: back-travel", "hover_back", "m", 2),
+        row("hover at 3 m/s: back-travel while braking", "hover_back_braking", "m", 2),
+        row("hover at 3 m/s: back-travel until 8 s after rest", "hover_back", "m", 2),
         row("hover at 3 m/s: time to < 0.3 m/s", "hover_rest", "s"),
         row("summon towards a user 8 m away, aimed 3.5 m short (until stopped)", "summon", "s"),
         row("  ... closest approach to the user (until 5 s after)", "summon_closest", "m", 2),

@@ -77,9 +77,11 @@ class DroneSettings:
     settled_speed_m_s : float
         ...moving slower than this; a stop or hover is done below this speed.
     stop_confirm_s : float
-        How long each of a stop's two commands may take (to the turning point, then to rest)
-        before the anchor is sent again from where the vehicle is then (measured on PX4:
-        ``docs/safety.md``; it has not been needed there).
+        How long a stop may take to come to rest (a vehicle braking by repositions: each of
+        its two commands) before an anchor is sent from where the vehicle is then. Longer
+        than PX4's own brake from cruise: on PX4 SITL Hold from 4 m/s rests after 4.3-6.7 s
+        (judged from positions) and the reported speed wanders 0.2-0.3 m/s at rest, so an
+        8 s bound sent the anchor once in 16 brakes at 1-4 m/s (``docs/safety.md``).
     brake_lag_s : float
         How far the vehicle runs ahead of its braking trajectory, in seconds of its speed
         (:func:`service.braking.rest_distance`; 0.4 s measured on PX4's SIH quadrotor).
@@ -102,7 +104,7 @@ class DroneSettings:
     action_timeout_s: float = 60.0
     arrive_tolerance_m: float = 0.5
     settled_speed_m_s: float = 0.3
-    stop_confirm_s: float = 8.0
+    stop_confirm_s: float = 12.0
     brake_lag_s: float = 0.4
     user_clearance_m: float = 2.0
     height_tolerance_m: float = 0.3
