@@ -22,12 +22,16 @@ MODULES = (
     "sim_bench",
     "service_bench",
     "tracker_bench",
+    "tracker_agreement_bench",
+    "live_chain_bench",
+    "tracker_peer_bench",
     "tracker_pose_bench",
     "stall_bench",
     "brake_bench",
     "flight_bench",
     "console_bench",
     "people_bench",
+    "rest_load_bench",
 )
 
 

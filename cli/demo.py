@@ -48,6 +48,9 @@ DEFAULT_MIMES = ("take_off", "hover", "circle", "summon", "land")
 PAUSE_S = (6.0, 8.0)  # rest between mimes (s)
 
 
+EXAMPLE = "pantomime demo --mimes take_off,hover,land"
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=1, help="seed of the scripted person")
     parser.add_argument("--library", default=SYNTHETIC)
@@ -162,6 +165,7 @@ async def _session(mimes: tuple[str, ...], vehicle: str | None, seed: int, libra
     track, segments = scripted_session(mimes, idle=PAUSE_S, random_state=seed)
     session = Session(mimes, segments)
     token = secrets.token_urlsafe(16)
+    read_token = secrets.token_urlsafe(12)  # printed: the console needs one to show anything
     endpoint = loopback_endpoint()
     print(f"recogniser: trained on the {library} library ({', '.join(model.classes)})")
     with contextlib.ExitStack() as stack:
@@ -173,18 +177,23 @@ async def _session(mimes: tuple[str, ...], vehicle: str | None, seed: int, libra
         settings = ServiceSettings(
             port=0,
             token=token,
+            read_token=read_token,
             drone_url=vehicle,
             zenoh_listen=[endpoint],
             gesture_control=True,
         )
         async with serving(settings, model=model, config=config) as (service, url):
             print(f"service: REST {url}/docs, Zenoh {endpoint}, vehicle {settings.drone_url}")
-            print(f"watch it in the operator's console: {url}/console/")
-            assert service.drone is not None
-            if not await service.drone.wait_connected(30.0):
+            print(
+                f"watch it in the operator's console: {url}/console/ "
+                f"(type the read token {read_token})"
+            )
+            drone = service.drone
+            assert drone is not None
+            if not await drone.wait_connected(30.0):
                 session.failure = f"no vehicle connected on {vehicle}"
                 return session
-            if not await _wait_ready(service.drone, 30.0):
+            if not await _wait_ready(drone, 30.0):
                 session.failure = "the vehicle never became ready to arm"
                 return session
             async with httpx.AsyncClient(base_url=url) as client:
@@ -207,7 +216,7 @@ async def _session(mimes: tuple[str, ...], vehicle: str | None, seed: int, libra
             asked = sum(1 for _, action in session.log.intents if action != "stop")
 
             def answered() -> list:
-                return [c for c in service.drone.commands if c.intent.source == USER]
+                return [c for c in drone.commands if c.intent.source == USER]
 
             deadline = time.monotonic() + 10.0  # the last record comes just after touchdown
             while len(answered()) < asked and time.monotonic() < deadline:

@@ -50,11 +50,15 @@ from .braking import BrakingLimits, rest_distance
 from .frames import FieldFrame, Geo, Ned
 from .intent_order import admit
 from .types import Action, CommandRecord, DroneState, Intent
-from .vehicle_link import LinkError, VehicleLink
+from .vehicle_link import LinkError, VehicleIdentity, VehicleLink
 
 log = logging.getLogger(__name__)
 
 OFFBOARD_INSTANT_S = 0.1  # a brake's Offboard lasts this long before Hold (hold_afresh)
+STOP_AIM_MAX_M = 10.0
+"""The farthest a brake's reposition (a vehicle without Offboard, the fallback anchor) aims
+from the last good position (issue 19: a spoofed position 1 km away made the stop a
+reposition there); PX4 SITL from 4 m/s rests 6.1-6.2 m on."""
 _WAIT_FOR_LINK = (Action.LAND, Action.STOP, Action.HOVER)  # they wait for a lost link
 RETRY_S = 1.0  # a land, stop or hover that failed goes again after this
 LIVE_RETRIES = 5  # ... at most this many times while the link is up (unbounded while down)
@@ -110,6 +114,8 @@ class DroneSettings:
     height_tolerance_m: float = 0.3
     field_origin: Geo | None = None
     history: int = 200
+    identity: VehicleIdentity | None = None  # which vehicle, signing (service.mavlink_gate)
+    link_loss: tuple[str, int, float] | None = ("land", 5, 0.0)  # autopilot failsafe, at connect
 
     def __post_init__(self) -> None:
         for name in (
@@ -184,7 +190,13 @@ class Drone:
         self.url = url
         self.settings = settings if settings is not None else DroneSettings()
         self.on_command = on_command
-        self._link = VehicleLink(url, self.settings.command_timeout_s, self.settings.field_origin)
+        self._link = VehicleLink(
+            url,
+            self.settings.command_timeout_s,
+            self.settings.field_origin,
+            self.settings.identity,
+            self.settings.link_loss,
+        )
         self._state = self._link.state
         self._records: deque[CommandRecord] = deque(maxlen=self.settings.history)
         self._started = False
@@ -681,11 +693,14 @@ class Drone:
 
     def _rest_point(self, direction: tuple[float, float], speed: float, along: float) -> Geo:
         """Where PX4's trajectory comes to rest from ``speed`` and acceleration ``along``
-        (WGS84, at the current altitude): the brake's aim."""
+        (WGS84, at the current altitude), at most :data:`STOP_AIM_MAX_M` from the last good
+        position: the brake's aim."""
         position = self._link.global_position
         assert position is not None
         ahead = rest_distance(speed, along, self.braking_limits, lag_s=0.0)
-        return FieldFrame(position).to_global((direction[0] * ahead, direction[1] * ahead, 0.0))
+        rest = FieldFrame(position).to_global((direction[0] * ahead, direction[1] * ahead, 0.0))
+        # A brake never aims far from the last good position, whatever telemetry says
+        return self._link.near_last_good(rest, STOP_AIM_MAX_M)
 
     def predicted_rest(self) -> Ned | None:
         """Where the vehicle would come to rest if it braked now (field frame, its height):

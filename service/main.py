@@ -81,6 +81,9 @@ async def main(settings: ServiceSettings, stop: asyncio.Event | None = None) -> 
         )
         await stop.wait()
         log.info("stopping")
+        # Brake first, then go: the vehicle holds, and lands by its own failsafe once the
+        # service is gone (docs/safety.md, "When the service dies")
+        print(f"pantomime service: stopping: {await service.brake_before_exit()}", flush=True)
 
 
 def describe(error: ValidationError) -> str:
@@ -93,6 +96,9 @@ def describe(error: ValidationError) -> str:
     return "; ".join(problems)
 
 
+EXAMPLE = "pantomime serve --zenoh-listen tcp/127.0.0.1:7447 --port 8000"
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", help="TOML settings file (environment PANTOMIME_* overrides)")
     parser.add_argument("--host")
@@ -101,6 +107,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--zenoh-listen", action="append", help="e.g. tcp/127.0.0.1:7447")
     parser.add_argument("--zenoh-connect", action="append")
     parser.add_argument("--library", help="'synthetic' or a behaviour recording folder")
+    parser.add_argument("--enrolments", help="folder of users' enrolled takes (pantomime enrol)")
     parser.add_argument(
         "--log-level",
         default="INFO",
@@ -119,6 +126,7 @@ def run(args: argparse.Namespace) -> int:
             "zenoh_listen": args.zenoh_listen,
             "zenoh_connect": args.zenoh_connect,
             "library": args.library,
+            "enrolments": args.enrolments,
         }.items()
         if value is not None
     }

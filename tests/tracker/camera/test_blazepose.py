@@ -60,6 +60,7 @@ def test_blazepose_places_a_webcam_signer_about_a_metre_away_and_loses_a_blank(
 
 
 def test_blazepose_frames_reach_the_service_over_zenoh(asl_clip) -> None:
+    from contract.fitted import shipped_rejection
     from contract.session import make_config
     from recogniser.model import BehaviourModel
     from recogniser.pipeline import fit_library
@@ -70,7 +71,9 @@ def test_blazepose_frames_reach_the_service_over_zenoh(asl_clip) -> None:
     from tracker.track_cmd import TrackSettings, track
 
     pipeline, config = fit_library(synthetic_behaviours(20, random_state=0))
-    hub = StreamHub(BehaviourModel.from_pipeline(pipeline), config)
+    hub = StreamHub(
+        BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection()), config
+    )
     path, _ = asl_clip("hungry")
     endpoint = loopback_endpoint()
     settings = TrackSettings(
@@ -81,3 +84,20 @@ def test_blazepose_frames_reach_the_service_over_zenoh(asl_clip) -> None:
         assert poll_until(lambda: hub.metrics.frames_in >= 12)
     assert summary.published == summary.tracked == hub.metrics.frames_in == 12
     assert hub.metrics.frames_dropped == 0 and hub.rejected_frames() == 0
+
+
+def test_the_lite_model_loads_or_is_said_missing_with_the_command_that_fetches_it(
+    asl_clip,
+) -> None:
+    """mediapipe 0.10.21 bundles only the full model; lite is downloaded on first use."""
+    from tracker.camera.backends import BackendOptions, BackendUnavailable, make_backend
+
+    try:
+        choice = make_backend("blazepose", BackendOptions(blazepose_model="lite"))
+    except BackendUnavailable as error:  # offline: MediaPipe could not download it
+        assert "make blazepose-models" in str(error) and "--model full" in str(error)
+        return
+    _, frames = asl_clip("again")
+    with choice.backend as lite:
+        assert lite.model == "lite"
+        assert lite.process(frames[5], 0.0)[0].tracked

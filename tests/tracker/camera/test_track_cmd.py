@@ -23,12 +23,13 @@ zenoh = pytest.importorskip("zenoh")
 
 @pytest.fixture(scope="module")
 def model():
+    from contract.fitted import shipped_rejection
     from recogniser.model import BehaviourModel
     from recogniser.pipeline import fit_library
     from recogniser.synthetic_flights import synthetic_behaviours
 
     pipeline, config = fit_library(synthetic_behaviours(30, random_state=0))
-    return BehaviourModel.from_pipeline(pipeline), config
+    return BehaviourModel.from_pipeline(pipeline).with_rejection(shipped_rejection()), config
 
 
 def test_tracked_frames_reach_the_service_with_user_ned_and_are_saved_and_viewed(
@@ -168,7 +169,12 @@ def test_the_thesis_backend_tracks_a_real_clip_into_the_service(
     endpoint = loopback_endpoint()
     hub = StreamHub(*model)
     settings = TrackSettings(
-        video=str(path), user="erin", connect=(endpoint,), speed=0.0, model=str(model_file)
+        video=str(path),
+        backend="thesis",
+        user="erin",
+        connect=(endpoint,),
+        speed=0.0,
+        thesis_model=str(model_file),
     )
     with ZenohBridge(hub, make_config(listen=[endpoint])):
         summary = track(settings)
