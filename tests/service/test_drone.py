@@ -153,7 +153,7 @@ async def test_circle_orbits_the_current_position(flight: Flight) -> None:
     assert drone.state.flight_mode == "POSCTL"  # PX4's Orbit as MAVSDK reports it
     await sim_sleep(flight.sim, 6.0)  # out to the circle
     radii, angles = [], []
-    for _ in range(25):  # 10 s: ~0.8 turn at 1 m/s on 2 m
+    for _ in range(35):  # 14 s: ~0.75 turn at the 0.69 m/s flown on 2 m (PX4: 0.6-0.9 m/s)
         north, east = horizontal(drone.state)
         radii.append(math.hypot(north - centre[0], east - centre[1]))
         angles.append(math.atan2(east - centre[1], north - centre[0]))

@@ -89,12 +89,16 @@ def test_sigterm_brakes_before_the_service_exits(world):
     _flying_north(sim)
     at_signal = sim.vehicles[0].state.position[0]
     service.send_signal(signal.SIGTERM)
-    samples = _follow(sim, 6.0)
+    samples = _follow(sim, 8.0)
     assert service.wait(15) == 0
     still = _first(samples, lambda s: s[2] < 0.3)
     print(f"SIGTERM at {at_signal:.1f} m north: still {still}")
-    assert still is not None and still[0] < 4.0, samples[-5:]  # braked in seconds, not 5 + 5
-    assert still[1] - at_signal < 10.0 and still[1] < TARGET_N - 30
+    # Braked in seconds, not the link-loss failsafe's 5 + 5 (SIGKILL: still after 8-10 s,
+    # 35 m on). The brake is Hold entered afresh, PX4's own (issue 18), and the simulator
+    # brakes as PX4 SITL does: from 4.5 m/s at rest 4.4 s and 5.3 m after the signal here;
+    # PX4 SITL from 4 m/s, 5.2-6.7 s and 6.1-6.2 m after the brake (docs/safety.md).
+    assert still is not None and still[0] < 6.5, samples[-5:]
+    assert still[1] - at_signal < 12.0 and still[1] < TARGET_N - 30
     assert "stopping: ok" in log.read_text()
 
 
