@@ -26,6 +26,8 @@ MODULES = (
     "live_chain_bench",
     "tracker_peer_bench",
     "tracker_pose_bench",
+    "stall_bench",
+    "brake_bench",
     "flight_bench",
     "console_bench",
     "people_bench",

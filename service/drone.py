@@ -6,16 +6,18 @@ intents out. The MAVSDK plumbing (connection, telemetry, one call at a time) is
 :class:`service.vehicle_link.VehicleLink`. The model:
 
 * **One worker, an order by safety.** :meth:`Drone.request` never blocks. One intent runs at
-  a time and at most one waits; :mod:`service.intent_order` decides where a new one goes
-  (a land is never cancelled by a hover or a stop; a stop or a hover halts a summon at
-  once). A displaced or dropped intent is recorded ``"superseded..."``.
-* **Stopping works on PX4.** A hover or a stop brakes with a reposition to where the vehicle
-  will come to rest (PX4 ignores Hold while it already is in Hold, and a goto runs inside
-  Hold), confirmed in telemetry: done when the speed is under ``settled_speed_m_s``,
-  re-sent from the new position every ``stop_confirm_s`` until it is.
+  a time and a few wait; :mod:`service.intent_order` decides where a new one goes (a land
+  is never cancelled by a hover or a stop; a stop or a hover halts a summon at once; mimes
+  made during a long take-off wait in the order mimed). A displaced or dropped intent is
+  recorded ``"superseded..."``.
+* **The stop** (:meth:`Drone.stop_and_hold`, :meth:`Drone._brake`): Hold entered afresh,
+  so that PX4 brakes along its own trajectory from the vehicle's state and the velocity
+  integral that held the drag is let go (PX4 ignores Hold while in Hold, where a goto
+  runs): no travel back, one action, confirmed at a standstill in telemetry.
 * **Targets in the field frame.** A summon's target and the user's position are metres from
   the field origin (:mod:`service.frames`), converted to WGS84 with it; the summon is
-  refused if its straight path would pass nearer the user than ``user_clearance_m``.
+  refused if its straight path would pass nearer the user than ``user_clearance_m`` (the
+  safety distance), and braked if it would come to rest nearer (:meth:`predicted_rest`).
 * **Actions finish in telemetry, not at the acknowledgement.** ``take_off`` at the height,
   ``summon`` stopped near the target, ``land`` on the ground and disarmed, ``circle`` once
   the orbit shows, ``hover`` / ``stop`` at standstill.
@@ -44,6 +46,7 @@ from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
+from .braking import BrakingLimits, rest_distance
 from .frames import FieldFrame, Geo, Ned
 from .intent_order import admit
 from .types import Action, CommandRecord, DroneState, Intent
@@ -51,14 +54,11 @@ from .vehicle_link import LinkError, VehicleIdentity, VehicleLink
 
 log = logging.getLogger(__name__)
 
-# Where a braking vehicle comes to rest: it flies on for the command's latency, then slows at
-# a steady rate. PX4 SITL, stopped from 3.7 m/s, came to rest 4.5 m on (docs/sim.md).
-BRAKE_LATENCY_S = 0.5
-BRAKE_DECELERATION = 2.5  # m/s^2
-STOP_NEAR_M = 2.0  # a stop is done when slow and this near where it was aimed
+OFFBOARD_INSTANT_S = 0.1  # a brake's Offboard lasts this long before Hold (hold_afresh)
 STOP_AIM_MAX_M = 10.0
-"""The farthest a stop aims from the last good position (issue 19: a spoofed position 1 km
-away made the stop a reposition there); 4.5 m/s, pantomime's fastest, brakes in ~6 m."""
+"""The farthest a brake's reposition (a vehicle without Offboard, the fallback anchor) aims
+from the last good position (issue 19: a spoofed position 1 km away made the stop a
+reposition there); PX4 SITL from 4 m/s rests 6.1-6.2 m on."""
 _WAIT_FOR_LINK = (Action.LAND, Action.STOP, Action.HOVER)  # they wait for a lost link
 RETRY_S = 1.0  # a land, stop or hover that failed goes again after this
 LIVE_RETRIES = 5  # ... at most this many times while the link is up (unbounded while down)
@@ -81,10 +81,17 @@ class DroneSettings:
     settled_speed_m_s : float
         ...moving slower than this; a stop or hover is done below this speed.
     stop_confirm_s : float
-        How long a stop's reposition may take to bring the vehicle to rest before it is sent
-        again from where the vehicle is then (measured: ``docs/sim.md``).
+        How long a stop may take to come to rest (a vehicle braking by repositions: each of
+        its two commands) before an anchor is sent from where the vehicle is then. Longer
+        than PX4's own brake from cruise: on PX4 SITL Hold from 4 m/s rests after 4.3-6.7 s
+        (judged from positions) and the reported speed wanders 0.2-0.3 m/s at rest, so an
+        8 s bound sent the anchor once in 16 brakes at 1-4 m/s (``docs/safety.md``).
+    brake_lag_s : float
+        How far the vehicle runs ahead of its braking trajectory, in seconds of its speed
+        (:func:`service.braking.rest_distance`; 0.4 s measured on PX4's SIH quadrotor).
     user_clearance_m : float
-        The closest a summon's straight path may pass the user.
+        The safety distance: the closest a summon's straight path, or the point where the
+        vehicle would come to rest if it braked, may come to the user (horizontally).
     height_tolerance_m : float
         Take-off is done within this of the height.
     field_origin : tuple of float, optional
@@ -101,8 +108,9 @@ class DroneSettings:
     action_timeout_s: float = 60.0
     arrive_tolerance_m: float = 0.5
     settled_speed_m_s: float = 0.3
-    stop_confirm_s: float = 6.0
-    user_clearance_m: float = 1.5
+    stop_confirm_s: float = 12.0
+    brake_lag_s: float = 0.4
+    user_clearance_m: float = 2.0
     height_tolerance_m: float = 0.3
     field_origin: Geo | None = None
     history: int = 200
@@ -119,6 +127,7 @@ class DroneSettings:
             "arrive_tolerance_m",
             "settled_speed_m_s",
             "stop_confirm_s",
+            "brake_lag_s",
             "user_clearance_m",
             "height_tolerance_m",
         ):
@@ -195,10 +204,12 @@ class Drone:
         self._loop_thread: int | None = None
         self._tasks: list[asyncio.Task] = []
         self._wake: asyncio.Event | None = None
-        self._waiting: _Request | None = None
+        self._queue: deque[_Request] = deque()  # waiting, oldest first (intent_order)
         self._running: _Request | None = None
         self._current: asyncio.Task | None = None
         self._closed = False
+        self.brake_commands = 0  # commands sent by stops and hovers to brake (one, normally)
+        self._orbit: Intent | None = None  # the circle done last, while nothing else ran
 
     # -- public API --------------------------------------------------------------------------
 
@@ -219,8 +230,26 @@ class Drone:
 
     @property
     def waiting(self) -> Intent | None:
-        """The intent that runs next, if any (at most one waits)."""
-        return self._waiting.intent if self._waiting is not None else None
+        """The intent that runs next, if any."""
+        return self._queue[0].intent if self._queue else None
+
+    @property
+    def queue(self) -> list[Intent]:
+        """Every intent waiting, the next first (at most ``intent_order.QUEUE_LENGTH``)."""
+        return [request.intent for request in self._queue]
+
+    @property
+    def orbiting(self) -> Intent | None:
+        """The circle whose orbit the vehicle is flying now: its command is done once the
+        orbit begins, and the orbit goes on until another intent (PX4's Orbit shows as
+        POSCTL in MAVSDK, the console names it)."""
+        if (
+            self._orbit is not None
+            and self._running is None
+            and self._state.flight_mode == "POSCTL"
+        ):
+            return self._orbit
+        return None
 
     @property
     def commands(self) -> list[CommandRecord]:
@@ -245,7 +274,7 @@ class Drone:
         self._wake = asyncio.Event()
         await self._link.start()
         self._tasks.append(asyncio.create_task(self._worker(), name="drone-worker"))
-        if self._waiting is not None:
+        if self._queue:
             self._wake.set()
 
     async def close(self) -> None:
@@ -253,9 +282,8 @@ class Drone:
         if self._closed:
             return
         self._closed = True
-        if self._waiting is not None:
-            self._record(self._waiting, "failed: the drone adapter closed", 0.0)
-            self._waiting = None
+        while self._queue:
+            self._record(self._queue.popleft(), "failed: the drone adapter closed", 0.0)
         if self._current is not None:
             self._current.cancel()
         for task in self._tasks:
@@ -296,18 +324,41 @@ class Drone:
             self._record(new, "failed: the drone adapter is closed", 0.0)
             return
         running = self._running.intent if self._running is not None else None
-        waiting = self._waiting.intent if self._waiting is not None else None
-        admission = admit(intent, running, waiting)
+        admission = admit(intent, running, tuple(self.queue))
         if admission.dropped:
             self._record(new, admission.dropped, 0.0)
             return
-        if self._waiting is not None:
-            self._supersede(self._waiting, f"superseded by {intent.action.value}")
-        self._waiting = new
+        displaced = [r for r in self._queue if any(r.intent is d for d in admission.displaced)]
+        for request in displaced:
+            self._queue.remove(request)
+            self._supersede(request, f"superseded by {intent.action.value}")
+        self._queue.append(new)
         if admission.preempt and self._current is not None and not self._current.done():
             self._current.cancel()
         if self._wake is not None:
             self._wake.set()
+
+    async def stop_and_hold(
+        self, source: str, timeout: float | None = None
+    ) -> CommandRecord | None:
+        """The stop: brake to a standstill where the vehicle can and hold there; wait for it.
+
+        A ``stop`` intent from ``source`` through the intent order (it halts a summon, an
+        orbit or a climb at once and never cancels a landing), carried out by the brake of
+        :meth:`_brake`. Returns its record once the adapter is done with it (``"ok"``: at rest
+        and holding; ``"superseded: a land ..."``: a landing goes on), or None if
+        ``timeout`` seconds pass first (the brake goes on). Call it on the adapter's loop.
+        """
+        intent = Intent(Action.STOP, source, reason="stop: brake and hold")
+        self.request(intent)
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            record = next((r for r in reversed(self._records) if r.intent is intent), None)
+            if record is not None:
+                return record
+            if deadline is not None and time.monotonic() >= deadline:
+                return None
+            await asyncio.sleep(0.02)
 
     # -- the worker --------------------------------------------------------------------------
 
@@ -316,16 +367,15 @@ class Drone:
         while True:
             await self._wake.wait()
             self._wake.clear()
-            while self._waiting is not None:
-                request, self._waiting = self._waiting, None
-                await self._run(request)
+            while self._queue:
+                await self._run(self._queue.popleft())
 
     async def _run(self, request: _Request) -> None:
         intent = request.intent
         t0 = time.monotonic()
         request.requested = time.time()
         task = asyncio.create_task(self._execute(intent), name=f"drone-{intent.action}")
-        self._current, self._running = task, request
+        self._current, self._running, self._orbit = task, request, None
         try:
             await asyncio.wait({task})
         except asyncio.CancelledError:  # the adapter is closing
@@ -336,8 +386,8 @@ class Drone:
         finally:
             self._current = self._running = None
         if task.cancelled():
-            waiting = self._waiting.intent.action.value if self._waiting is not None else "?"
-            result = f"superseded by {waiting}"
+            newest = self._queue[-1].intent.action.value if self._queue else "?"
+            result = f"superseded by {newest}"
         else:
             error = task.exception()
             if error is None:
@@ -350,6 +400,8 @@ class Drone:
                 log.error("drone: %s raised", intent.action, exc_info=error)
                 result = f"failed: {type(error).__name__}: {error}"
         duration = time.monotonic() - t0
+        if intent.action == Action.CIRCLE and result == "ok":
+            self._orbit = intent
         self._record(request, result, duration)
         log.info("drone: %s from %s -> %s (%.2f s)", intent.action, intent.source, result, duration)
 
@@ -443,30 +495,87 @@ class Drone:
         )
 
     async def _brake(self, intent: Intent) -> None:
-        """Stop and hold: a reposition to where the vehicle comes to rest, until it has.
+        """Stop and hold: Hold entered afresh, confirmed at a standstill in telemetry.
 
-        PX4 ignores a switch to Hold while in Hold, and a goto runs inside Hold, so Hold
-        alone does not stop a summon; a reposition does, on PX4 and on the simulator. Done
-        when the vehicle is under ``settled_speed_m_s`` near where it was aimed; sent again
-        from where the vehicle is if that has not happened within ``stop_confirm_s``.
+        **Hold entered from another mode** (:meth:`VehicleLink.hold_afresh`: an instant of
+        Offboard with no acceleration asked, then Hold). Entered so, PX4's Hold brakes along
+        its own jerk-limited trajectory from the vehicle's state to where that can stop,
+        and the instant of Offboard clears the velocity loop's integral, which otherwise
+        carries a braking vehicle on past its stop point and then back. Measured on PX4
+        SITL against the other ways (``docs/safety.md``, ``python -m bench.brake_bench``):
+        it stopped as short as any, without coming back; a reposition to the point the
+        vehicle would reach came back 0.5-1.3 m from 3-4 m/s; Hold alone does nothing to a
+        goto (a goto runs inside Hold). Always sent, whatever the speed: it also ends a
+        climb or a slow orbit.
+
+        If the vehicle refuses Offboard, it brakes by repositions: to the point where its
+        trajectory stops within its limits (:meth:`_brake_by_reposition`), then where it
+        turns. Done when slower than ``settled_speed_m_s``; if that has not happened
+        within ``stop_confirm_s``, a reposition to where it is then (counted in
+        :attr:`brake_commands`, as every command of a brake).
         """
-        if not self._state.in_air:
-            return  # on the ground nothing moves
         if self._state.flight_mode == "LAND":
             return  # landing is already the safest way to stop
-        bound = self.settings.stop_confirm_s
+        if not self._state.in_air:
+            # On the ground, or a take-off starting (telemetry lags it: MAVSDK sees arming
+            # and the mode with the 1 Hz heartbeat): a plain Hold ends a take-off and does
+            # nothing on the ground. Never Offboard there: its hover thrust would lift.
+            self.brake_commands += 1
+            await self._call("hold", lambda a: a.hold())
+            return
+        if self._link.global_position is None:
+            raise _Failed("the vehicle has not reported its position yet")
+        bound, settled = self.settings.stop_confirm_s, self.settings.settled_speed_m_s
+        course = self._course()  # before anything changes it
+        try:  # always a command: a climb (take-off) or a slow orbit is stopped too
+            self.brake_commands += 1
+            await self._link.hold_afresh(OFFBOARD_INSTANT_S)
+        except LinkError as error:
+            if not self._state.connected:
+                raise _Failed(str(error)) from None
+            log.warning("drone: %s; braking by reposition instead", error)
+            if course is not None:
+                await self._brake_by_reposition(*course)
+            else:
+                self.brake_commands += 1
+                await self._reposition(self._link.global_position)  # type: ignore[arg-type]
         attempt = 0
         while True:
-            attempt += 1
             try:
-                rest = self._rest_point()
-                await self._reposition(rest)
-                await self._link.wait_until(self._at_rest_near(rest), "standstill", bound)
+                await self._link.wait_until(lambda _: self._speed() < settled, "standstill", bound)
                 return
             except LinkError as error:
                 if not self._state.connected:
                     raise _Failed(str(error)) from None
-                log.warning("drone: still moving after stop attempt %d; sending it again", attempt)
+            attempt += 1
+            log.warning("drone: not at rest %.0f s into a stop (%d); holding here", bound, attempt)
+            here = self._course()
+            anchor = self._rest_point(*here) if here else self._link.global_position
+            assert anchor is not None
+            self.brake_commands += 1
+            await self._reposition(anchor)
+
+    async def _brake_by_reposition(
+        self, direction: tuple[float, float], speed: float, along: float
+    ) -> None:
+        """Brake with repositions (a vehicle without Offboard): to where PX4's trajectory
+        comes to rest from ``speed`` and acceleration ``along`` within its limits
+        (MPC_ACC_HOR, MPC_JERK_AUTO read from the vehicle; the shortest stop they allow, a
+        point nearer makes it turn back), then, once it no longer moves on along its
+        course, to where it is (it runs ahead of its trajectory while braking)."""
+        self.brake_commands += 1
+        await self._reposition(self._rest_point(direction, speed, along))
+        try:
+            turned = self._no_longer_ahead(direction)
+            await self._link.wait_until(turned, "the turn", self.settings.stop_confirm_s)
+        except LinkError as error:
+            if not self._state.connected:
+                raise _Failed(str(error)) from None
+        here = self._course()
+        anchor = self._rest_point(*here) if here else self._link.global_position
+        assert anchor is not None
+        self.brake_commands += 1
+        await self._reposition(anchor)
 
     async def _summon(self, intent: Intent) -> None:
         target = intent.target_ned
@@ -498,7 +607,28 @@ class Drone:
                 and self._speed() < settled
             )
 
-        await self._wait_until(arrived, f"arrival at {tuple(round(c, 1) for c in target)}")
+        def rest_gap() -> float:
+            """How far from the user the vehicle would come to rest if it braked now."""
+            rest = self.predicted_rest()
+            if user is None or rest is None:
+                return math.inf
+            return math.hypot(rest[0] - user[0], rest[1] - user[1])
+
+        clearance = self.settings.user_clearance_m
+        await self._wait_until(
+            lambda s: arrived(s) or rest_gap() < clearance,
+            f"arrival at {tuple(round(c, 1) for c in target)}",
+        )
+        gap = rest_gap()
+        if gap < clearance and not arrived(self._state):
+            # It comes on faster than it can stop short of the user (the user's own
+            # summon never does: the aim is summon_stop_distance_m short and PX4 slows into
+            # it; a vehicle or a person that does not behave might).
+            await self._brake(intent)
+            raise _Failed(
+                f"braked: it would have come to rest {gap:.1f} m from the user "
+                f"(safety distance {clearance:g} m)"
+            )
 
     async def _circle(self, intent: Intent) -> None:
         radius = intent.radius_m if intent.radius_m is not None else self.settings.orbit_radius_m
@@ -529,33 +659,61 @@ class Drone:
         lat, lon, alt = point
         await self._call("goto_location", lambda a: a.goto_location(lat, lon, alt, math.nan))
 
-    def _at_rest_near(self, rest: Geo) -> Callable[[DroneState], bool]:
-        """A condition: slower than ``settled_speed_m_s`` and within :data:`STOP_NEAR_M` of
-        ``rest`` (a vehicle slowing through zero as it turns back after an overshoot is not
-        at rest; PX4 creeps its last metre to a reposition target, which is)."""
-        field = FieldFrame(rest)
+    def _no_longer_ahead(self, course: tuple[float, float]) -> Callable[[DroneState], bool]:
+        """A condition: the velocity along ``course`` (a unit vector north, east) is below
+        ``settled_speed_m_s``: the vehicle has reached the furthest point of its stop."""
 
-        def at_rest(_: DroneState) -> bool:
-            position = self._link.global_position
-            if position is None or self._speed() >= self.settings.settled_speed_m_s:
+        def turned(_: DroneState) -> bool:
+            velocity = self._link.velocity_ned
+            if velocity is None:
                 return False
-            return math.hypot(*field.to_ned(position)[:2]) < STOP_NEAR_M
+            along = velocity[0] * course[0] + velocity[1] * course[1]
+            return along < self.settings.settled_speed_m_s
 
-        return at_rest
+        return turned
 
-    def _rest_point(self) -> Geo:
-        """Where the vehicle comes to rest if it brakes now (``v * latency + v^2 / 2a``
-        ahead), at its current altitude (WGS84)."""
-        position, velocity = self._link.global_position, self._link.velocity_ned
-        if position is None:
-            raise _Failed("the vehicle has not reported its position yet")
+    @property
+    def braking_limits(self) -> BrakingLimits:
+        """The vehicle's trajectory limits as read at connect (PX4's defaults until then)."""
+        return BrakingLimits.from_parameters(self._link.parameters)
+
+    def _course(self) -> tuple[tuple[float, float], float, float] | None:
+        """The horizontal course now: unit direction (north, east), speed and acceleration
+        along it; None when slower than ``settled_speed_m_s`` (nothing to brake)."""
+        velocity = self._link.velocity_ned
         if velocity is None:
-            return position
-        vn, ve, _ = velocity
-        reach = BRAKE_LATENCY_S + math.hypot(vn, ve) / (2 * BRAKE_DECELERATION)  # seconds of v
-        rest = FieldFrame(position).to_global((vn * reach, ve * reach, 0.0))
-        # A stop never aims far from the last good position, whatever telemetry says
+            return None
+        speed = math.hypot(velocity[0], velocity[1])
+        if speed < self.settings.settled_speed_m_s:
+            return None
+        direction = (velocity[0] / speed, velocity[1] / speed)
+        acceleration = self._link.acceleration_ned() or (0.0, 0.0)
+        along = acceleration[0] * direction[0] + acceleration[1] * direction[1]
+        return direction, speed, along
+
+    def _rest_point(self, direction: tuple[float, float], speed: float, along: float) -> Geo:
+        """Where PX4's trajectory comes to rest from ``speed`` and acceleration ``along``
+        (WGS84, at the current altitude), at most :data:`STOP_AIM_MAX_M` from the last good
+        position: the brake's aim."""
+        position = self._link.global_position
+        assert position is not None
+        ahead = rest_distance(speed, along, self.braking_limits, lag_s=0.0)
+        rest = FieldFrame(position).to_global((direction[0] * ahead, direction[1] * ahead, 0.0))
+        # A brake never aims far from the last good position, whatever telemetry says
         return self._link.near_last_good(rest, STOP_AIM_MAX_M)
+
+    def predicted_rest(self) -> Ned | None:
+        """Where the vehicle would come to rest if it braked now (field frame, its height):
+        the trajectory's stop plus ``brake_lag_s`` of its speed. None without a position."""
+        here = self._state.field_ned
+        if here is None:
+            return None
+        course = self._course()
+        if course is None:
+            return here
+        (dn, de), speed, along = course
+        ahead = rest_distance(speed, along, self.braking_limits, self.settings.brake_lag_s)
+        return (here[0] + dn * ahead, here[1] + de * ahead, here[2])
 
     async def _call(self, name: str, fn: Callable[[Any], Awaitable[Any]]) -> Any:
         try:

@@ -32,9 +32,11 @@ link goes, the vehicle holds, then lands (``docs/safety.md``).
 from __future__ import annotations
 
 import asyncio
+import json
 import logging
 import math
 import time
+from collections import deque
 from collections.abc import AsyncIterator, Awaitable, Callable
 from dataclasses import dataclass, field
 from types import SimpleNamespace
@@ -82,6 +84,12 @@ class PlausibleTrack:
         return True
 
 
+PARAMETERS = ("MPC_ACC_HOR", "MPC_JERK_AUTO")
+"""The autopilot's parameters read at connect (the brake's limits, :mod:`service.braking`)."""
+ACCELERATION_WINDOW_S = 0.3  # the acceleration is the velocity's slope over this long
+OFFBOARD_RESENDS = 3  # hold_afresh's setpoint, again, over its instant of Offboard
+
+
 class LinkError(Exception):
     """A call or wait that could not complete; the message says why."""
 
@@ -91,8 +99,10 @@ def load_mavsdk() -> SimpleNamespace:
     # importable by the pure safety gate (service.safety) without it.
     from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkError
     from mavsdk.asyncio.plugins.action import ActionAsync, OrbitYawBehavior
+    from mavsdk.asyncio.plugins.mavlink_direct import MavlinkDirectAsync
     from mavsdk.asyncio.plugins.param import ParamAsync
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+    from mavsdk.plugins.mavlink_direct import MavlinkMessage
 
     return SimpleNamespace(
         ComponentType=ComponentType,
@@ -101,6 +111,8 @@ def load_mavsdk() -> SimpleNamespace:
         MavsdkError=MavsdkError,
         ActionAsync=ActionAsync,
         OrbitYawBehavior=OrbitYawBehavior,
+        MavlinkDirectAsync=MavlinkDirectAsync,
+        MavlinkMessage=MavlinkMessage,
         ParamAsync=ParamAsync,
         TelemetryAsync=TelemetryAsync,
     )
@@ -158,9 +170,13 @@ class VehicleLink:
             self._set_field(tuple(field_origin))  # type: ignore[arg-type]
         self.global_position: tuple[float, float, float] | None = None  # lat, lon, alt AMSL
         self.velocity_ned: tuple[float, float, float] | None = None
+        self.parameters: dict[str, float] = {}  # those of PARAMETERS the vehicle answered
+        self._velocities: deque[tuple[float, float, float]] = deque(maxlen=64)  # t, vn, ve
         self.mavsdk_types: SimpleNamespace | None = None
         self._mavsdk: Any = None
         self._action: Any = None
+        self._direct: Any = None  # raw MAVLink: the brake's offboard instant (hold_afresh)
+        self._system_id = 1
         self._tasks: list[asyncio.Task] = []
         self._calls: set[asyncio.Task] = set()  # MAVSDK calls in flight (in executor threads)
         self._call_lock: asyncio.Lock | None = None
@@ -229,7 +245,7 @@ class VehicleLink:
 
     def near_last_good(self, point: Geo, within_m: float) -> Geo:
         """``point`` pulled to within ``within_m`` (horizontally) of the last good position:
-        where a stop aims is never far from where the vehicle is known to be."""
+        where a brake's reposition aims is never far from where the vehicle is known to be."""
         here = self.global_position
         if here is None:
             raise LinkError("the vehicle has not reported its position yet")
@@ -243,8 +259,9 @@ class VehicleLink:
         scale = within_m / distance
         return FieldFrame(here).to_global((north * scale, east * scale, 0.0))
 
-    async def call(self, name: str, fn: Callable[[Any], Awaitable[Any]]) -> Any:
-        """Run ``fn(action_plugin)``, serialised with other calls and shielded from cancel.
+    async def call(self, name: str, fn: Callable[[Any], Awaitable[Any]], plugin: Any = None) -> Any:
+        """Run ``fn(action_plugin)`` (or ``fn(plugin)``), serialised with other calls and
+        shielded from cancel.
 
         Raises
         ------
@@ -252,7 +269,8 @@ class VehicleLink:
             On a timeout or a MAVSDK error (with the autopilot's STATUSTEXT, if it said why).
         """
         assert self._call_lock is not None and self.mavsdk_types is not None
-        lock, action, m = self._call_lock, self._action, self.mavsdk_types
+        lock, m = self._call_lock, self.mavsdk_types
+        action = self._action if plugin is None else plugin
         since = time.monotonic()
 
         async def locked() -> Any:
@@ -273,6 +291,60 @@ class VehicleLink:
             if text and self._status_since >= since:
                 why = f"{why} ({text})"
             raise LinkError(f"{name}: {why}") from None
+
+    async def hold_afresh(self, dwell_s: float) -> None:
+        """Enter Hold from another mode, so that the autopilot brakes on its own terms.
+
+        PX4 (and the simulator) ignore a switch to Hold while in Hold, where a goto runs;
+        entered from another mode, Hold brakes to the point its trajectory can stop at,
+        starting from the vehicle's own state. The other mode is Offboard, for ``dwell_s``:
+        a setpoint asking for no acceleration at all (no position, no velocity), Offboard,
+        the setpoint again :data:`OFFBOARD_RESENDS` times over ``dwell_s``, then Hold. An
+        acceleration setpoint also clears the velocity loop's integral, which otherwise
+        carries a braking vehicle on past its stop and back (sent only before the switch,
+        it is overwritten by Hold's flight task and nothing is cleared: measured, 1 m back
+        from 3.8 m/s). A few setpoints, not a stream: if nothing follows them (this process
+        hangs), the autopilot's offboard-loss failsafe ends Offboard within COM_OF_LOSS_T.
+
+        Raises
+        ------
+        LinkError
+            If the autopilot refuses Offboard (it is then still in its old mode) or a call
+            fails; the caller brakes another way.
+        """
+        m = self.mavsdk_types
+        assert m is not None and self._direct is not None
+        target = {"target_system": self._system_id, "target_component": 1}
+        setpoint = {
+            **target,
+            "time_boot_ms": 0,
+            "coordinate_frame": 1,  # MAV_FRAME_LOCAL_NED
+            "type_mask": 0b110000111111,  # position, velocity, yaw, yaw rate ignored
+            **{f: 0.0 for f in ("x", "y", "z", "vx", "vy", "vz", "afx", "afy", "afz")},
+            "yaw": 0.0,
+            "yaw_rate": 0.0,
+        }
+        offboard = {**target, "command": 176, "confirmation": 0, "param1": 1.0, "param2": 6.0}
+        offboard.update({f"param{i}": 0.0 for i in range(3, 8)})
+
+        def message(name: str, fields: dict) -> Any:
+            return m.MavlinkMessage(name, 0, 0, self._system_id, 1, json.dumps(fields))
+
+        async def offboard_instant(direct: Any) -> None:
+            target = message("SET_POSITION_TARGET_LOCAL_NED", setpoint)
+            await direct.send_message(target)  # Offboard is entered only with a setpoint
+            ack = await direct.send_command(message("COMMAND_LONG", offboard))
+            result = json.loads(ack.fields_json).get("result") if ack.fields_json else None
+            if result != 0:
+                raise m.MavsdkError(f"Offboard refused (MAV_RESULT {result})")
+            # Again once in Offboard: until Hold's flight task stops, it overwrote the first
+            # one, and the old goto trajectory would be flown on with its integral kept.
+            for _ in range(OFFBOARD_RESENDS):
+                await direct.send_message(target)
+                await asyncio.sleep(dwell_s / OFFBOARD_RESENDS)
+
+        await self.call("offboard", offboard_instant, plugin=self._direct)
+        await self.call("hold", lambda action: action.hold())
 
     async def wait_until(
         self, done: Callable[[DroneState], bool], what: str, timeout: float
@@ -295,6 +367,8 @@ class VehicleLink:
             if system is None:
                 await asyncio.sleep(0.5)  # destroy() ends the wait with None
         self._action = m.ActionAsync(system)
+        self._direct = m.MavlinkDirectAsync(system)
+        self._system_id = await system.get_system_id()
         telemetry = m.TelemetryAsync(system)
         self.state.connected = await system.is_connected()
         log.info("drone: autopilot discovered on %s", self.url)
@@ -304,7 +378,8 @@ class VehicleLink:
             s.vehicle = "system {} component {} at {}:{}{}".format(
                 *self.gate.vehicle, *(self.gate.address or ("?", 0)), signed
             )
-        self._tasks.append(asyncio.create_task(self._set_link_loss(m.ParamAsync(system))))
+        param = m.ParamAsync(system)  # one plugin: the failsafe set, the brake's limits read
+        self._tasks.append(asyncio.create_task(self._set_link_loss(param)))
 
         def connected(value: bool) -> None:
             if s.connected != value:
@@ -333,6 +408,7 @@ class VehicleLink:
                 return
             s.position_ned = (p.north_m, p.east_m, p.down_m)
             s.velocity_ned = self.velocity_ned = (v.north_m_s, v.east_m_s, v.down_m_s)
+            self._velocities.append((time.monotonic(), v.north_m_s, v.east_m_s))
 
         def armed(value: bool) -> None:
             s.armed = value
@@ -356,7 +432,7 @@ class VehicleLink:
             s.health_ok = value
 
         def status_text(t: Any) -> None:
-            s.status_text = t.text
+            s.status_text, s.status_text_time = t.text, time.time()
             self._status_since = time.monotonic()
 
         streams: list[tuple[AsyncIterator[Any], Callable[[Any], None]]] = [
@@ -373,6 +449,44 @@ class VehicleLink:
         ]
         for stream, apply in streams:
             self._tasks.append(asyncio.create_task(self._follow(stream, apply)))
+        self._tasks.append(asyncio.create_task(self._read_parameters(param)))
+
+    async def _read_parameters(self, param: Any) -> None:
+        """Read :data:`PARAMETERS` once; one the vehicle does not answer is left out (the
+        caller keeps its default)."""
+        for name in PARAMETERS:
+            try:
+                value = await asyncio.wait_for(param.get_param_float(name), self.command_timeout_s)
+            except Exception as error:  # MavsdkError, a timeout: the default stays
+                log.warning("drone: parameter %s not read (%s)", name, error)
+                continue
+            if isinstance(value, float) and math.isfinite(value):
+                self.parameters[name] = value
+                log.info("drone: %s = %g", name, value)
+
+    def acceleration_ned(self) -> tuple[float, float] | None:
+        """Horizontal acceleration (north, east, m/s^2): the least-squares slope of the
+        velocity over the last :data:`ACCELERATION_WINDOW_S`; None with fewer than 3 samples."""
+        if not self._velocities:
+            return None
+        newest = self._velocities[-1][0]
+        window = [v for v in self._velocities if newest - v[0] <= ACCELERATION_WINDOW_S]
+        if len(window) < 3:
+            return None
+        times = [t for t, _, _ in window]
+        mean_t = sum(times) / len(times)
+        spread = sum((t - mean_t) ** 2 for t in times)
+        if spread <= 0:
+            return None
+        slopes = []
+        for axis in (1, 2):
+            values = [v[axis] for v in window]
+            mean_v = sum(values) / len(values)
+            slopes.append(
+                sum((t - mean_t) * (x - mean_v) for t, x in zip(times, values, strict=True))
+                / spread
+            )
+        return slopes[0], slopes[1]
 
     def _plausible(self, which: int, moved_m: float) -> bool:
         """Whether a position ``moved_m`` from the last good one (0: global, 1: local) is

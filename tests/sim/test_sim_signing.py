@@ -61,7 +61,10 @@ def test_a_replayed_signed_command_is_refused(station, port):
         real_send = station.send_raw
         station.send_raw = lambda data: (captured.append(data), real_send(data))  # type: ignore
         assert station.command(mavlink.MAV_CMD_NAV_LAND) == mavlink.MAV_RESULT_ACCEPTED
-        assert station.command(mavlink.MAV_CMD_DO_PAUSE_CONTINUE, 0.0) == 0  # back to Hold
+        # Back to Hold (DO_SET_MODE, custom AUTO.LOITER; DO_PAUSE_CONTINUE is UNSUPPORTED, as
+        # on PX4 SITL)
+        hold = (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4, 3)
+        assert station.command(mavlink.MAV_CMD_DO_SET_MODE, *hold) == mavlink.MAV_RESULT_ACCEPTED
         refused = sim.links[0].unsigned_refused
         real_send(captured[0])  # the land again, byte for byte
         station.receive(0.5)
