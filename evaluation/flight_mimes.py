@@ -26,8 +26,8 @@ Model (one flight -> one stroke; every rule reads the flight's shape,
 5. **Size**: the flight drawn at arm size, whatever its size in the world: its largest
    extent uniform in 0.08-0.95 m (scaled by height / 1.75 m), from a 10 cm circle drawn
    with the wrist to a circle of the whole arm (the real MSR Action3D tuning circles span
-   1.0-1.5 arm lengths, 0.6-0.9 m; log-uniform sizes, median 0.27 m, left them slower and
-   smaller than 90 % of the positives and the rejection refused all six). A *still* flight (below the robot's
+   1.0-1.5 arm lengths, 0.6-0.9 m; with log-uniform sizes, median 0.27 m, 90 % of the
+   positives were smaller and slower than they are). A *still* flight (below the robot's
    1 m scale floor: the drone's drift in the wind, not a motion it means) is held, not
    traced: its path at the ratio of the two scale floors (0.15 m of hand for the robot's
    1 m, so it stays as still to the classifier as the flight is), times 0.1-1 (people hold

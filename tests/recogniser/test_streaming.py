@@ -131,7 +131,8 @@ def test_a_hand_raised_at_the_side_or_behind_is_not_a_mime(model, fitted):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 16 (blocked): a fast swipe is read as a summon with the interim rejection (docs/method-choices.md)",
+    reason="issue 16 (blocked): a fast swipe is read as a summon with the interim rejection "
+    "(docs/method-choices.md)",
 )
 def test_a_fast_swipe_is_not_a_mime(model, fitted):
     # A summon-like stroke done fast, back and forth: 0.6 m in 0.4 s (2.4 m/s at the
@@ -162,7 +163,8 @@ def test_a_brief_still_raised_hand_is_not_yet_hover(model, fitted):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 16 (blocked): 1 wrong command in 20 scripted sessions with the interim rejection (docs/method-choices.md)",
+    reason="issue 16 (blocked): 1 wrong command in 20 scripted sessions with the interim rejection "
+    "(docs/method-choices.md)",
 )
 def test_twenty_scripted_sessions_are_recognised_without_wrong_commands(model, fitted):
     recognised = wrong = total = 0
