@@ -56,20 +56,23 @@ def parse_takes(text: str) -> list[Take]:
     return takes
 
 
+EXAMPLE = "pantomime enrol --user alice --recording takes.csv --takes take_off:2-4,hover:6-8"
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     from tracker.cli import add_zenoh_arguments
 
     parser.description = __doc__.split("\n\n")[0].replace("\n", " ")
     parser.add_argument("--user", required=True, help="who enrols (their Zenoh user id)")
-    parser.add_argument("--out", type=Path, default=Path("enrolments"), help="folder (enrolments)")
-    parser.add_argument("--library", default="synthetic", help="behaviour library (synthetic)")
+    parser.add_argument("--out", type=Path, default=Path("enrolments"), help="folder")
+    parser.add_argument("--library", default="synthetic", help="behaviour library")
     parser.add_argument("--recording", help="take the takes from this recording, not live")
     parser.add_argument("--takes", help="with --recording: behaviour:start-end,...")
     parser.add_argument(
         "--behaviours", nargs="+", default=list(BEHAVIOURS), help="live: what to ask for"
     )
-    parser.add_argument("--per-behaviour", type=int, default=2, help="live: takes of each (2)")
-    parser.add_argument("--take-seconds", type=float, default=4.0, help="live: a take (4 s)")
+    parser.add_argument("--per-behaviour", type=int, default=2, help="live: takes of each")
+    parser.add_argument("--take-seconds", type=float, default=4.0, help="live: seconds a take")
     parser.add_argument("--connect", action="append", help="live: Zenoh endpoint")
     parser.add_argument("--mode", default="peer", choices=("peer", "client"))
     add_zenoh_arguments(parser)

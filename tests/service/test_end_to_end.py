@@ -119,7 +119,9 @@ def test_a_mimed_take_off_flies_the_vehicle_and_the_gates_hold(tmp_path):
                     commands = (await http.get("/commands")).json()["commands"]
                     results = {c["intent"]["action"]: c["result"] for c in commands}
                     assert results["take_off"] == "ok" and results["land"] == "ok", commands
-                    assert results["stop"] == "ok", commands
+                    # The stop's brake waits to see the vehicle at rest (issue 18); the land
+                    # sent 0.1 s later takes over from it, and the log says so.
+                    assert results["stop"] in ("ok", "superseded by land"), commands
                     metrics = (await http.get("/metrics")).json()
                     assert metrics["decision_to_intent_ms"]["count"] == 1
 
