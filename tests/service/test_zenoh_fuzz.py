@@ -168,6 +168,15 @@ def test_random_stamps_on_a_live_pilots_key_never_lock_her_out(hovering):
     hub = service.hub
     rng = np.random.default_rng(SEED + 1)
     track, _ = scripted_session(("hover",), random_state=3)
+    # The earlier tests' frames may still be in the service's intake: count from a quiet hub.
+    quiet = [hub.metrics.frames_in, time.monotonic()]
+
+    def settled() -> bool:
+        if hub.metrics.frames_in != quiet[0]:
+            quiet[:] = [hub.metrics.frames_in, time.monotonic()]
+        return time.monotonic() - quiet[1] > 1.0
+
+    assert poll_until(settled, 30)
     accepted, rejected = hub.metrics.frames_accepted, hub.metrics.frames_rejected
     with zenoh.open(make_config("peer", connect=[endpoint])) as pilot:
         with zenoh.open(make_config("peer", connect=[endpoint])) as forger:
