@@ -72,7 +72,7 @@ def test_live_keeps_the_service_and_console_up_after_the_video_until_ctrl_c(shar
             assert answer.status == 200  # the console still answers
         process.send_signal(signal.SIGINT)
         # Ctrl-C ends the service, simulator and tracker in turn: over 30 s once on this
-        # 2-core machine with a second test suite running, 4 s alone.
+        # 2-core machine while a second test suite ran.
         assert process.wait(timeout=60) == 0
         assert "Traceback" not in process.stderr.read()  # type: ignore[union-attr]
     finally:
