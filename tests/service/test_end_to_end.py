@@ -107,6 +107,12 @@ def test_a_mimed_take_off_flies_the_vehicle_and_the_gates_hold(tmp_path):
                             lambda: service.intents[-1]["action"] == "stop", 5
                         )
                     assert service.gate.enabled is False
+                    # The stop is done (braked, holding) before the land is asked: a land
+                    # asked at once preempts the stop's brake (a land outranks a stop), and
+                    # the stop is then "superseded by land".
+                    assert await poll_until_async(
+                        lambda: any(c.intent.action == "stop" for c in service.drone.commands), 10
+                    )
                     # Land now over REST; the log shows every command and its result.
                     await http.post("/control/land", headers=auth)
 

@@ -148,6 +148,10 @@ def test_random_zenoh_traffic_breaks_nothing_and_every_frame_counts(hovering):
     assert poll_until(lambda: any(d.behaviour == "take_off" for d in hub.history("carol")), 10), (
         hub.history("carol")[-3:]
     )
+    # Every one of carol's frames arrives (and none is still in flight when the next test
+    # counts its own: the take-off is decided before her last frame)
+    sent = joints + len(track.times)
+    assert poll_until(lambda: hub.metrics.frames_in == sent, 10), (hub.metrics.frames_in, sent)
     # Only stops reached the drone; it hovers where it was; REST answers.
     assert poll_until(lambda: len(service.intents) >= min(stops, 200), 10)
     assert {i["action"] for i in service.intents} == {"stop"}
