@@ -120,6 +120,11 @@ def test_an_annotated_frame_is_kept_served_and_announced(model):
                         view = tracker.declare_publisher(keys.view("frank"))
                         assert wait_for_subscriber(view, 10.0)
                         view.put(jpeg)  # frank is not tracked yet: a view of nobody, dropped
+                        # ...dropped before frank's first frame comes (else, arriving after
+                        # it, it was kept as his view 1: a race, once in a full run)
+                        assert await poll_until_async(
+                            lambda: service.metrics()["views_dropped"] == 1, 5
+                        )
                         tracker.put(keys.joints("frank"), encode_frame(0.0, np.zeros((11, 3))))
                         assert await poll_until_async(lambda: service.hub.users(), 5)
                         view.put(b"GIF89a not a jpeg")
