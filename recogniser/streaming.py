@@ -92,6 +92,7 @@ class DecisionMaker:
         self._last_time = -np.inf
         self._next_window = -np.inf
         self._ended_by_gap = False  # a behaviour was current when a gap reset the vote
+        still = sorted(model.shaped(FlightShape.STILL))
         self.vote = HanningVote(
             self.labels,
             NO_GESTURE,
@@ -100,13 +101,12 @@ class DecisionMaker:
             config.exit_threshold,
             config.dwell,
             {
-                **{model.classes[k]: config.still_dwell for k in model.shaped(FlightShape.STILL)},
+                **{model.classes[k]: config.still_dwell for k in still},
                 **dict(config.behaviour_dwell),
             },
         )
         self._no_gesture = np.zeros(len(self.labels))
         self._no_gesture[-1] = 1.0
-        still = sorted(model.shaped(FlightShape.STILL))
         self._hold_dwell = np.zeros(len(self.labels))
         self._hold_dwell[still] = config.hold_after_stroke
         self._after_stroke = False  # a behaviour was decided and the hand has not left since
